@@ -4,8 +4,10 @@
 //! - [`profile`]: surface-density profiles Σ(R) in radial bins;
 //! - [`ring`]: the ring-spreading measures (Σ_max, δΣ, its least-squares trend, the radial
 //!   variance and the effective viscosity it implies);
+//! - [`alignment`]: prograde and retrograde linear alignments of close neighbours (δA±);
 //! - [`stats`]: summary statistics of a per-particle quantity (switch values).
 
+pub mod alignment;
 pub mod profile;
 pub mod ring;
 pub mod stats;

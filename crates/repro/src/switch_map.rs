@@ -228,7 +228,7 @@ pub fn repro(file: &Path, root: &Path, opts: &crate::runner::RunOptions) -> anyh
             (random, v.zone.random_centre)
         } else {
             let bar = progress.bar("settling", v.settling.years.round() as u64);
-            (settle(&v, &random, &bar)?, v.zone.settled_centre)
+            (settle(&v, &random, &bar)?.0, v.zone.settled_centre)
         };
         let mut lines = String::new();
         let (c, members) = zone_members(&snap.0, centre_point, v.zone.members);

@@ -26,6 +26,9 @@ pub struct Settling {
     pub alpha: f64,
     pub beta: f64,
     pub switch: SwitchConfig,
+    /// Gas closer than this to the star (au) is accreted while settling (0 = never).
+    #[serde(default)]
+    pub accretion_radius: f64,
 }
 
 /// `[zone]`: the convergence zones.
@@ -292,6 +295,8 @@ pub struct SwitchValuesResult {
     pub regions: Vec<RegionSummary>,
     pub robustness: Vec<RobustRow>,
     pub settle_wall_seconds: f64,
+    /// Particles the star accreted while the ring settled.
+    pub settle_accreted: usize,
 }
 
 type Snapshot = (Vec<Vector<2>>, Vec<Vector<2>>, Vec<f64>);
@@ -354,7 +359,7 @@ pub fn settle(
     exp: &SwitchValuesExperiment,
     snap: &Snapshot,
     bar: &indicatif::ProgressBar,
-) -> anyhow::Result<Snapshot> {
+) -> anyhow::Result<(Snapshot, usize)> {
     let (pos, vel, mass) = snap.clone();
     let s = &exp.settling;
     let n = &exp.numerics;
@@ -384,7 +389,7 @@ pub fn settle(
     };
     let mut sim = Simulation::new(
         p,
-        vec![PointMass::star(exp.ring.star_mass)],
+        vec![PointMass::star(exp.ring.star_mass).with_accretion_radius(s.accretion_radius)],
         cfg,
         s.switch.build::<2>(s.alpha)?,
     )?;
@@ -394,11 +399,9 @@ pub fn settle(
         bar.set_position((k as f64 * n.sample_interval_years) as u64);
     }
     bar.finish();
-    Ok((
-        sim.particles.position.clone(),
-        sim.particles.velocity.clone(),
-        mass,
-    ))
+    let accreted = sim.accreted()[0].particles;
+    let p = sim.particles;
+    Ok(((p.position, p.velocity, p.mass), accreted))
 }
 
 /// Runs the whole experiment.
@@ -429,7 +432,7 @@ pub fn run(
     ));
     let start = std::time::Instant::now();
     let bar = progress.bar("settling", exp.settling.years.round() as u64);
-    let settled = settle(exp, &random, &bar)?;
+    let (settled, settle_accreted) = settle(exp, &random, &bar)?;
     let settle_wall_seconds = start.elapsed().as_secs_f64();
     let (v, inside) = measure_with_zone(exp, nb, &settled, None)?;
     regions.extend(summarise_regions("settled", &v, &inside));
@@ -486,6 +489,7 @@ pub fn run(
         regions,
         robustness,
         settle_wall_seconds,
+        settle_accreted,
     })
 }
 
@@ -514,6 +518,15 @@ impl SwitchValuesExperiment {
                 "settling.years",
                 self.settling.years.to_string(),
                 "[0, ∞)",
+            ));
+        }
+        let inner_edge = r.radius - r.width * r.truncation;
+        let acc = self.settling.accretion_radius;
+        if !(acc >= 0.0 && acc < inner_edge) {
+            return Err(bad(
+                "settling.accretion_radius",
+                acc.to_string(),
+                &format!("[0, {inner_edge}) au (inside the ring's inner edge)"),
             ));
         }
         if !(self.zone.absolute_speed_kms > 0.0 && self.zone.absolute_speed_kms < 100.0) {
@@ -689,6 +702,10 @@ pub fn markdown(
             "paper"
         }
     );
+    s.push_str(&format!(
+        "While settling, the star accreted {} particles (accretion radius {} au).\n\n",
+        res.settle_accreted, exp.settling.accretion_radius
+    ));
     s.push_str("Mean over the particles outside (`disk`) and inside (`conv`) the convergence zone; the paper's value in brackets where it has one.\n\n");
     s.push_str("| disc | region | N | B (paper) | B, 0 where ∇·v>0 | NK as printed (paper) | NK, abs | CD10 α_loc (ours) | median B | median NK | B>0.3 | B>0.6 | NK>0.3 | NK>0.6 |\n");
     s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
@@ -786,6 +803,7 @@ pub fn repro(
         git_commit = (crate::runner::git_commit(root))
         total_wall_seconds = total
         settle_wall_seconds = (res.settle_wall_seconds)
+        settle_accreted_particles = (res.settle_accreted as i64)
         experiment_file = text
     };
     std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;

@@ -29,6 +29,10 @@ pub struct PointMass {
     /// Plummer softening length ε (au).
     pub softening: f64,
     pub motion: Motion,
+    /// Gas particles closer than this (au) are accreted: removed from the gas at the next
+    /// synchronisation point, their mass and momentum counted (0 = no accretion).
+    #[serde(default)]
+    pub accretion_radius: f64,
 }
 
 impl PointMass {
@@ -38,6 +42,15 @@ impl PointMass {
             mass,
             softening: 0.0,
             motion: Motion::FixedAtOrigin,
+            accretion_radius: 0.0,
+        }
+    }
+
+    /// The same mass, accreting gas within `radius`.
+    pub fn with_accretion_radius(self, radius: f64) -> Self {
+        Self {
+            accretion_radius: radius,
+            ..self
         }
     }
 

@@ -26,7 +26,7 @@ use crate::gradients;
 use crate::gravity::PointMass;
 use crate::kernel::{Kernel, eta_for_neighbours};
 use crate::neighbours::Tree;
-use crate::particles::{Particles, divergence};
+use crate::particles::{Particles, divergence, retain_by};
 use crate::switch::{SwitchContext, ViscositySwitch};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -150,6 +150,27 @@ pub struct PhaseSeconds {
     pub forces: f64,
 }
 
+/// Gas accreted by one point mass so far.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Accretion<const D: usize> {
+    /// Number of particles accreted.
+    pub particles: usize,
+    /// Their total mass (M_sun).
+    pub mass: f64,
+    /// Their total momentum at accretion (code units), handed to the point mass.
+    pub momentum: Vector<D>,
+}
+
+impl<const D: usize> Default for Accretion<D> {
+    fn default() -> Self {
+        Self {
+            particles: 0,
+            mass: 0.0,
+            momentum: Vector::zeros(),
+        }
+    }
+}
+
 /// A running simulation.
 pub struct Simulation<const D: usize> {
     pub particles: Particles<D>,
@@ -165,6 +186,7 @@ pub struct Simulation<const D: usize> {
     tree: Tree<D>,
     refits_since_build: u32,
     stats: StepStats,
+    accreted: Vec<Accretion<D>>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -183,7 +205,7 @@ impl<const D: usize> Simulation<D> {
             velocity_half: particles.velocity.clone(),
             predicted: particles.velocity.clone(),
             particles,
-            point_masses,
+            point_masses: point_masses.clone(),
             config,
             switch,
             tick: 0,
@@ -193,6 +215,7 @@ impl<const D: usize> Simulation<D> {
             tree: Tree::default(),
             refits_since_build: 0,
             stats: StepStats::default(),
+            accreted: vec![Accretion::default(); point_masses.len()],
         };
         let all: Vec<u32> = (0..n as u32).collect();
         let dt = sim.compute(&all, &vec![0.0; n])?;
@@ -229,6 +252,11 @@ impl<const D: usize> Simulation<D> {
     /// Name of the AV switch.
     pub fn switch_name(&self) -> &str {
         self.switch.name()
+    }
+
+    /// Gas accreted by each point mass (in the order of `point_masses`).
+    pub fn accreted(&self) -> &[Accretion<D>] {
+        &self.accreted
     }
 
     /// Block level of each particle (0 = dt_max).
@@ -298,7 +326,71 @@ impl<const D: usize> Simulation<D> {
                 self.open_kick(i as usize);
             }
         }
+        self.accrete();
         Ok(())
+    }
+
+    /// At a synchronisation point, removes every particle within the accretion radius of a
+    /// point mass (the first such mass in `point_masses` takes it) and books its mass and
+    /// momentum on that mass. The point masses' motions are prescribed, so the booked mass
+    /// does not change their gravity; it is reported.
+    fn accrete(&mut self) {
+        if self.point_masses.iter().all(|m| m.accretion_radius <= 0.0) {
+            return;
+        }
+        let t = self.time();
+        let centres: Vec<Vector<D>> = self
+            .point_masses
+            .iter()
+            .map(|m| m.position::<D>(t))
+            .collect();
+        let n = self.particles.len();
+        let taker: Vec<Option<usize>> = (0..n)
+            .map(|i| {
+                let x = self.particles.position[i];
+                self.point_masses
+                    .iter()
+                    .zip(&centres)
+                    .position(|(m, c)| (x - c).norm() < m.accretion_radius)
+            })
+            .collect();
+        let removed = taker.iter().filter(|t| t.is_some()).count();
+        // Nothing to remove; or everything, which would leave no gas to simulate: then the
+        // particles stay (and are not booked) and the caller sees them inside the radius.
+        if removed == 0 || removed == n {
+            return;
+        }
+        let keep: Vec<bool> = taker.iter().map(|t| t.is_none()).collect();
+        for (i, t) in taker.iter().enumerate() {
+            if let Some(k) = *t {
+                let m = self.particles.mass[i];
+                let a = &mut self.accreted[k];
+                a.particles += 1;
+                a.mass += m;
+                a.momentum += self.particles.velocity[i] * m;
+            }
+        }
+        let mut new_index = vec![u32::MAX; n];
+        let mut next = 0u32;
+        for i in 0..n {
+            if keep[i] {
+                new_index[i] = next;
+                next += 1;
+            }
+        }
+        self.particles.retain(&keep);
+        self.switch.retain(&keep);
+        retain_by(&mut self.level, &keep);
+        retain_by(&mut self.step_start, &keep);
+        retain_by(&mut self.velocity_half, &keep);
+        retain_by(&mut self.predicted, &keep);
+        retain_by(&mut self.neighbours, &keep);
+        for list in &mut self.neighbours {
+            list.retain(|&j| keep[j as usize]);
+            list.iter_mut().for_each(|j| *j = new_index[*j as usize]);
+        }
+        // Indices changed: the next step builds a new tree.
+        self.tree = Tree::default();
     }
 
     /// Chooses new levels for `active` from their desired steps.

@@ -1,5 +1,7 @@
 //! The particle state, stored as a structure of arrays indexed by particle number.
-//! Particle indices never change during a run, so diagnostics can follow a particle.
+//! Indices change only when particles are accreted (removed) by a point mass; `id` is the
+//! particle's number in the initial conditions and never changes, so diagnostics can follow
+//! a particle through a run.
 
 use crate::error::{SphError, check_range};
 use crate::{Matrix, Vector};
@@ -7,6 +9,8 @@ use crate::{Matrix, Vector};
 /// Positions, velocities and the SPH fields of every particle.
 #[derive(Debug, Clone)]
 pub struct Particles<const D: usize> {
+    /// Index of the particle in the initial conditions (stable through accretion).
+    pub id: Vec<u32>,
     /// Position r_i (au).
     pub position: Vec<Vector<D>>,
     /// Velocity v_i at the particle's last synchronisation (code units).
@@ -74,6 +78,7 @@ impl<const D: usize> Particles<D> {
         }
         check_range("initial_h", initial_h, initial_h > 0.0, "(0, ∞)")?;
         Ok(Self {
+            id: (0..n as u32).collect(),
             position,
             velocity,
             mass,
@@ -102,6 +107,34 @@ impl<const D: usize> Particles<D> {
     pub fn is_empty(&self) -> bool {
         self.position.is_empty()
     }
+
+    /// Keeps the particles with `keep[i]` true, in their order, and drops the others.
+    pub fn retain(&mut self, keep: &[bool]) {
+        retain_by(&mut self.id, keep);
+        retain_by(&mut self.position, keep);
+        retain_by(&mut self.velocity, keep);
+        retain_by(&mut self.mass, keep);
+        retain_by(&mut self.smoothing_length, keep);
+        retain_by(&mut self.density, keep);
+        retain_by(&mut self.omega, keep);
+        retain_by(&mut self.pressure, keep);
+        retain_by(&mut self.sound_speed, keep);
+        retain_by(&mut self.acceleration, keep);
+        retain_by(&mut self.av_heating, keep);
+        retain_by(&mut self.velocity_gradient, keep);
+        retain_by(&mut self.velocity_gradient_exact, keep);
+        retain_by(&mut self.acceleration_gradient_exact, keep);
+        retain_by(&mut self.signal_speed, keep);
+        retain_by(&mut self.av_multiplier, keep);
+        retain_by(&mut self.neighbour_count, keep);
+    }
+}
+
+/// Keeps `values[i]` where `keep[i]`, preserving order (for per-particle arrays).
+pub fn retain_by<T>(values: &mut Vec<T>, keep: &[bool]) {
+    debug_assert_eq!(values.len(), keep.len());
+    let mut k = keep.iter();
+    values.retain(|_| *k.next().unwrap_or(&true));
 }
 
 /// A permutation of particle indices that puts particles close in space close in memory

@@ -28,6 +28,10 @@ pub trait ViscositySwitch<const D: usize>: Send + Sync {
     /// per-particle state can size it.
     fn init(&mut self, _particle_count: usize) {}
 
+    /// Called when particles are accreted: keep the state of particles with `keep[i]`
+    /// (see [`crate::particles::retain_by`]) so that it stays indexed like the particles.
+    fn retain(&mut self, _keep: &[bool]) {}
+
     /// Returns the multiplier f_i for each active particle `active[k]`, whose current time
     /// step is `dt[k]` (for switches that integrate a state in time).
     fn update(&mut self, ctx: &SwitchContext<'_, D>, active: &[u32], dt: &[f64]) -> Vec<f64>;

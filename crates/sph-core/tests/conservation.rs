@@ -127,3 +127,57 @@ fn bad_parameters_are_typed_errors() {
         .unwrap();
     assert!(err.to_string().contains("neighbours"), "{err}");
 }
+
+/// A test particle released at rest at r = 3 falls radially into a unit mass with an
+/// accretion radius of 0.5, while a ring of test particles orbits at r = 1.5 (outside it).
+/// Free fall from r₀ reaches r = 0.5 at t = sqrt(r₀³/2) (√(x(1−x)) + arccos √x), x = r/r₀,
+/// ≈ 3.66 code units. After 6 code units the faller must be gone, booked with its mass and
+/// a momentum pointing at the star with at least the free-fall speed √(2(1/r − 1/r₀)) at
+/// r = 0.5 (it is booked at the first synchronisation inside the radius, so a little
+/// faster), and the ring particles keep their ids 0..63 in order.
+#[test]
+fn a_falling_particle_is_accreted_with_its_mass_and_momentum() {
+    let mut pos = Vec::new();
+    let mut vel = Vec::new();
+    let r_ring: f64 = 1.5;
+    let v = (1.0 / r_ring).sqrt();
+    for k in 0..64 {
+        let phi = 2.0 * PI * k as f64 / 64.0;
+        pos.push(Vector::<2>::new(r_ring * phi.cos(), r_ring * phi.sin()));
+        vel.push(Vector::<2>::new(-v * phi.sin(), v * phi.cos()));
+    }
+    pos.push(Vector::<2>::new(3.0, 0.0));
+    vel.push(Vector::<2>::zeros());
+    let mut mass = vec![1e-10; 64];
+    mass.push(3e-10);
+    let p = Particles::new(pos, vel, mass, 0.2).unwrap();
+    let cfg = SimulationConfig {
+        neighbours: 8.0,
+        pressure: false,
+        alpha: 0.0,
+        beta: 0.0,
+        dt_max: 0.05,
+        max_levels: 12,
+        ..Default::default()
+    };
+    let star = PointMass::star(1.0).with_accretion_radius(0.5);
+    let mut sim = Simulation::new(p, vec![star], cfg, Box::new(NoSwitch)).unwrap();
+    for _ in 0..120 {
+        sim.advance_block().unwrap();
+    }
+    let acc = sim.accreted()[0];
+    assert_eq!(acc.particles, 1);
+    assert_eq!(acc.mass, 3e-10);
+    let speed_at_radius = (2.0_f64 * (1.0 / 0.5 - 1.0 / 3.0)).sqrt();
+    let p_acc = acc.momentum / acc.mass;
+    eprintln!(
+        "accreted with velocity ({:.4}, {:.4}), free-fall speed at r_acc {speed_at_radius:.4}",
+        p_acc[0], p_acc[1]
+    );
+    assert!(p_acc[0] < -speed_at_radius && p_acc[1].abs() < 1e-9 * p_acc[0].abs());
+    assert_eq!(sim.particles.len(), 64);
+    assert_eq!(sim.particles.id, (0..64).collect::<Vec<u32>>());
+    for x in &sim.particles.position {
+        assert!((x.norm() - r_ring).abs() < 1e-3 * r_ring);
+    }
+}

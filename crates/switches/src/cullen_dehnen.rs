@@ -18,6 +18,7 @@ use sph_core::Kernel;
 use sph_core::Matrix;
 use sph_core::error::{SphError, check_range};
 use sph_core::particles::divergence;
+use sph_core::particles::retain_by;
 use sph_core::switch::{SwitchContext, ViscositySwitch};
 
 /// Parameters of the Cullen-Dehnen switch.
@@ -134,6 +135,10 @@ impl<const D: usize> ViscositySwitch<D> for CullenDehnen {
     fn init(&mut self, n: usize) {
         self.alpha = vec![self.params.alpha_min; n];
         self.alpha_loc = vec![0.0; n];
+    }
+    fn retain(&mut self, keep: &[bool]) {
+        retain_by(&mut self.alpha, keep);
+        retain_by(&mut self.alpha_loc, keep);
     }
     fn update(&mut self, ctx: &SwitchContext<'_, D>, active: &[u32], dt: &[f64]) -> Vec<f64> {
         let p = ctx.particles;

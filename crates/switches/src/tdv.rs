@@ -11,6 +11,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sph_core::error::{SphError, check_range};
 use sph_core::particles::divergence;
+use sph_core::particles::retain_by;
 use sph_core::switch::{SwitchContext, ViscositySwitch};
 
 /// Parameters of TDV.
@@ -99,6 +100,9 @@ impl<const D: usize> ViscositySwitch<D> for Tdv {
     }
     fn init(&mut self, n: usize) {
         self.alpha = vec![self.params.initial_alpha.unwrap_or(self.params.alpha_floor); n];
+    }
+    fn retain(&mut self, keep: &[bool]) {
+        retain_by(&mut self.alpha, keep);
     }
     fn update(&mut self, ctx: &SwitchContext<'_, D>, active: &[u32], dt: &[f64]) -> Vec<f64> {
         let p = ctx.particles;
