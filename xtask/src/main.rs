@@ -1,7 +1,8 @@
 //! `cargo xtask`: the project's command line.
 //!
 //! - `cargo xtask list`: every experiment file with its one-line description;
-//! - `cargo xtask repro NAME|all [--scale ci|paper] [--threads N] [--seed S] [--out DIR]`;
+//! - `cargo xtask repro NAME...|all [--scale ci|paper] [--threads N] [--seed S] [--out DIR]
+//!   [--case LABEL]...`;
 //! - `cargo xtask bench [--threads N]`: engine throughput.
 
 mod bench;
@@ -28,8 +29,10 @@ enum Command {
     List,
     /// Run an experiment (or `all`) and write its tables and figures.
     Repro {
-        /// Experiment name (file stem in experiments/), or `all`.
-        name: String,
+        /// Experiment names (file stems in experiments/), or `all`. Several names run in
+        /// one process and share runs (a case already run is not run again).
+        #[arg(required = true)]
+        names: Vec<String>,
         /// `paper` (default) or `ci`.
         #[arg(long, default_value = "paper")]
         scale: Scale,
@@ -42,6 +45,9 @@ enum Command {
         /// Output directory (default results/NAME).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Run only the case with this label (repeat for several; ring experiments).
+        #[arg(long = "case")]
+        cases: Vec<String>,
     },
     /// Measure particle updates and neighbour interactions per second.
     Bench {
@@ -77,6 +83,8 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
         "ring_spreading" => repro::report::repro_ring(file, root, opts)?.markdown,
         "switch_values" => repro::switch_values::repro(file, root, opts)?.0,
         "switch_map" => repro::switch_map::repro(file, root, opts)?,
+        "alignments" => repro::alignments::repro(file, root, opts)?,
+        "alignment_map" => repro::alignments::repro_map(file, root, opts)?,
         other => bail!(
             "{}: experiment kind `{other}` has no runner yet",
             file.display()
@@ -97,11 +105,12 @@ fn main() -> anyhow::Result<()> {
             }
         }
         Command::Repro {
-            name,
+            names,
             scale,
             threads,
             seed,
             out,
+            cases,
         } => {
             let opts = RunOptions {
                 scale,
@@ -109,21 +118,37 @@ fn main() -> anyhow::Result<()> {
                 seed,
                 out,
                 progress: true,
+                cases: (!cases.is_empty()).then_some(cases),
+                cache: Default::default(),
             };
-            if name == "all" {
-                for f in experiment_files(&root)? {
-                    run_one(&f, &root, &opts)?;
-                }
+            let files = if names.iter().any(|n| n == "all") {
+                experiment_files(&root)?
             } else {
-                let file = root.join("experiments").join(format!("{name}.toml"));
-                if !file.exists() {
-                    let known: Vec<String> = experiment_files(&root)?
-                        .iter()
-                        .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
-                        .collect();
-                    bail!("no experiment `{name}`: known are {}", known.join(", "));
+                let mut files = Vec::new();
+                for name in &names {
+                    let file = root.join("experiments").join(format!("{name}.toml"));
+                    if !file.exists() {
+                        let known: Vec<String> = experiment_files(&root)?
+                            .iter()
+                            .filter_map(|p| {
+                                p.file_stem().map(|s| s.to_string_lossy().into_owned())
+                            })
+                            .collect();
+                        bail!("no experiment `{name}`: known are {}", known.join(", "));
+                    }
+                    files.push(file);
                 }
-                run_one(&file, &root, &opts)?;
+                files
+            };
+            for f in &files {
+                // With several experiments, --out DIR holds one folder per experiment.
+                let mut opts = opts.clone();
+                if files.len() > 1
+                    && let (Some(out), Some(stem)) = (&opts.out, f.file_stem())
+                {
+                    opts.out = Some(out.join(stem));
+                }
+                run_one(f, &root, &opts)?;
             }
         }
         Command::Bench { threads, quick } => bench::run(threads, quick)?,

@@ -124,9 +124,32 @@ pub struct Case {
     /// Overrides `physics.av_only_where_converging` for this case.
     #[serde(default)]
     pub av_only_where_converging: Option<bool>,
+    /// Overrides `physics.pressure` for this case (Table 3 has rows with and without).
+    #[serde(default)]
+    pub pressure: Option<bool>,
     /// True for rows the paper does not have.
     #[serde(default)]
     pub ours: bool,
+}
+
+/// `[alignments]`: measure δA± (Sect. 6.2) through the run.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AlignmentSettings {
+    /// Close neighbours lie within this many h (paper: 0.5).
+    pub radius_factor: f64,
+    /// |cc| above this is an alignment (paper: 0.5).
+    pub threshold: f64,
+    /// Measured at t = 0 and every this many years (a multiple of the sample interval).
+    pub interval_years: f64,
+}
+
+/// `[figure]` of an alignment map (Fig. 3): the window drawn, in au.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MapWindow {
+    pub x: [f64; 2],
+    pub y: [f64; 2],
 }
 
 /// `[scale.ci]`: what the small scale changes.
@@ -153,11 +176,18 @@ pub struct RingExperiment {
     pub physics: Physics,
     pub numerics: Numerics,
     pub diagnostics: RingDiagnostics,
+    #[serde(default)]
+    pub alignments: Option<AlignmentSettings>,
+    #[serde(default)]
+    pub figure: Option<MapWindow>,
     #[serde(rename = "case")]
     pub cases: Vec<Case>,
     #[serde(default)]
     pub scale: Scales,
 }
+
+/// The experiment kinds that use the ring layout ([`RingExperiment`]).
+pub const RING_KINDS: &[&str] = &["ring_spreading", "alignments", "alignment_map"];
 
 /// Reads only `[experiment]` of a file, to list it or choose its runner.
 pub fn read_meta(path: &Path) -> Result<Meta, ConfigError> {
@@ -237,12 +267,29 @@ impl RingExperiment {
     /// Checks every value against its allowed range.
     pub fn validate(&self, file: &Path) -> Result<(), ConfigError> {
         let c = Checker { file };
-        if self.experiment.kind != "ring_spreading" {
+        if !RING_KINDS.contains(&self.experiment.kind.as_str()) {
             return Err(ConfigError::Invalid {
                 file: file.to_owned(),
                 key: "experiment.kind".into(),
                 value: format!("\"{}\"", self.experiment.kind),
-                allowed: "\"ring_spreading\" for this file's layout".into(),
+                allowed: format!("one of {RING_KINDS:?} for this file's layout"),
+            });
+        }
+        let needs_alignments = self.experiment.kind != "ring_spreading";
+        if needs_alignments && self.alignments.is_none() {
+            return Err(ConfigError::Invalid {
+                file: file.to_owned(),
+                key: "alignments".into(),
+                value: "missing".into(),
+                allowed: format!("an [alignments] table for kind `{}`", self.experiment.kind),
+            });
+        }
+        if self.experiment.kind == "alignment_map" && self.figure.is_none() {
+            return Err(ConfigError::Invalid {
+                file: file.to_owned(),
+                key: "figure".into(),
+                value: "missing".into(),
+                allowed: "a [figure] table with x = [min, max] and y = [min, max] (au)".into(),
             });
         }
         let r = &self.ring;
@@ -371,6 +418,31 @@ impl RingExperiment {
             case.switch
                 .validate()
                 .map_err(|e| c.engine(&format!("case[{k}].switch"), e))?;
+        }
+        if let Some(a) = &self.alignments {
+            c.check(
+                "alignments.radius_factor",
+                a.radius_factor,
+                a.radius_factor > 0.0 && a.radius_factor <= 2.0,
+                "(0, 2]",
+            )?;
+            c.check(
+                "alignments.threshold",
+                a.threshold,
+                a.threshold > 0.0 && a.threshold < 1.0,
+                "(0, 1)",
+            )?;
+            let every = a.interval_years / n.sample_interval_years;
+            c.check(
+                "alignments.interval_years",
+                a.interval_years,
+                every >= 1.0 && (every - every.round()).abs() < 1e-9,
+                "a positive multiple of numerics.sample_interval_years",
+            )?;
+        }
+        if let Some(w) = &self.figure {
+            c.check("figure.x", w.x[1], w.x[0] < w.x[1], "[min, max] with min < max")?;
+            c.check("figure.y", w.y[1], w.y[0] < w.y[1], "[min, max] with min < max")?;
         }
         if let Some(np) = self.scale.ci.particles {
             c.check("scale.ci.particles", np as f64, np >= 100, "[100, ∞)")?;

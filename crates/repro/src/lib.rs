@@ -2,10 +2,12 @@
 //!
 //! An experiment file in `experiments/` is declarative TOML: the physics, the numerics and
 //! one `[[case]]` per row of a table of Cartwright & Stamatellos (2010). [`config`] reads and
-//! validates it, an experiment kind (so far [`ring_spreading`]) runs its cases on the
+//! validates it, an experiment kind ([`ring_spreading`], [`switch_values`], [`switch_map`],
+//! [`alignments`]) runs its cases on the
 //! `sph-core` engine, and [`report`] and [`plots`] write the DataFrame, the markdown table
 //! with the paper's values beside ours ([`paper`]), and the figures.
 
+pub mod alignments;
 pub mod config;
 pub mod ic;
 pub mod paper;

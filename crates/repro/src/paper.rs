@@ -92,3 +92,33 @@ pub fn table1_value(disc: &str, region: &str, quantity: &str) -> Option<f64> {
         .find(|r| r.0 == disc && r.1 == region && r.2 == quantity)
         .map(|r| r.3)
 }
+
+/// Table 3 of Cartwright & Stamatellos (2010): percentages of particles in prograde (δA+) and
+/// retrograde (δA−) alignments after 200 yr. (α, pressure, switch, δA+, δA−).
+pub const TABLE3: &[(f64, bool, &str, f64, f64)] = &[
+    (0.0, false, "None", 18.0, 18.0),
+    (0.1, false, "None", 26.0, 14.0),
+    (0.5, false, "None", 28.0, 12.0),
+    (1.0, false, "None", 28.0, 11.0),
+    (1.0, false, "B", 27.0, 14.0),
+    (1.0, false, "TDV", 28.0, 13.0),
+    (1.0, false, "NK", 19.0, 18.0),
+    (0.0, true, "None", 20.0, 20.0),
+    (0.1, true, "None", 24.0, 15.0),
+    (0.5, true, "None", 22.0, 15.0),
+    (1.0, true, "None", 35.0, 11.0),
+    (1.0, true, "B", 30.0, 12.0),
+    (1.0, true, "TDV", 32.0, 12.0),
+    (1.0, true, "NK", 23.0, 17.0),
+];
+
+/// The paper's initial random disc: 18 % prograde and 18 % retrograde (Sect. 6.2).
+pub const TABLE3_INITIAL: (f64, f64) = (18.0, 18.0);
+
+/// The paper's (δA+, δA−) for a Table 3 row, if it has that row.
+pub fn table3_alignments(alpha: f64, pressure: bool, switch: &str) -> Option<(f64, f64)> {
+    TABLE3
+        .iter()
+        .find(|r| (r.0 - alpha).abs() < 1e-9 && r.1 == pressure && r.2 == switch)
+        .map(|r| (r.3, r.4))
+}

@@ -35,12 +35,24 @@ const PALETTE: [RGBColor; 10] = [
 
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
-/// One quantity of every case against time.
+/// One quantity of every case against time: `value` gives (t in yr, y) pairs.
 struct Series<'a> {
     caption: &'a str,
     y_desc: &'a str,
-    value: &'a dyn Fn(&RingCaseResult) -> Vec<f64>,
+    value: &'a dyn Fn(&RingCaseResult) -> Vec<(f64, f64)>,
     legend: SeriesLabelPosition,
+}
+
+/// The legend label of a case: α, switch and the options that distinguish it.
+fn case_label(r: &RingCaseResult) -> String {
+    let mut s = format!("α = {:.1}, {}", r.alpha, r.switch);
+    if r.av_only_where_converging {
+        s.push_str(" (∇·v<0 only)");
+    }
+    if r.pressure {
+        s.push_str(", pressure");
+    }
+    s
 }
 
 fn time_series_on<DB: DrawingBackend>(
@@ -52,15 +64,12 @@ where
     DB::ErrorType: 'static,
 {
     area.fill(&WHITE)?;
-    let t_end = results
-        .iter()
-        .filter_map(|r| r.times_years.last())
-        .fold(1.0_f64, |a, &b| a.max(b));
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    let (mut lo, mut hi, mut t_end) = (f64::INFINITY, f64::NEG_INFINITY, 1.0_f64);
     for r in results {
-        for y in (what.value)(r) {
+        for (t, y) in (what.value)(r) {
             lo = lo.min(y);
             hi = hi.max(y);
+            t_end = t_end.max(t);
         }
     }
     let pad = 0.05 * (hi - lo).max(1e-3);
@@ -79,23 +88,23 @@ where
         .draw()?;
     for (k, r) in results.iter().enumerate() {
         let color = PALETTE[k % PALETTE.len()];
-        let ys = (what.value)(r);
-        chart
-            .draw_series(LineSeries::new(
-                r.times_years.iter().zip(ys).map(|(&t, y)| (t, y)),
+        let points = (what.value)(r);
+        // Runs with pressure are dashed, so that a repeated colour stays readable.
+        let drawn = if r.pressure {
+            chart.draw_series(DashedLineSeries::new(
+                points,
+                8,
+                5,
                 color.stroke_width(2),
             ))?
-            .label(
-                format!("α = {:.1}, {}", r.alpha, r.switch)
-                    + if r.av_only_where_converging {
-                        " (∇·v<0 only)"
-                    } else {
-                        ""
-                    },
-            )
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+        } else {
+            chart.draw_series(LineSeries::new(points, color.stroke_width(2)))?
+        };
+        let dashed = r.pressure;
+        drawn.label(case_label(r)).legend(move |(x, y)| {
+            let end = if dashed { x + 9 } else { x + 20 };
+            PathElement::new(vec![(x, y), (end, y)], color.stroke_width(2))
+        });
     }
     chart
         .configure_series_labels()
@@ -129,7 +138,13 @@ fn time_series(results: &[RingCaseResult], stem: &Path, what: &Series) -> anyhow
 
 /// Σ_max(t)/Σ_max(0) of every case: `<stem>.png` and `<stem>.svg`.
 pub fn sigma_max(results: &[RingCaseResult], stem: &Path) -> anyhow::Result<()> {
-    let value = |r: &RingCaseResult| r.sigma_max.iter().map(|s| s / r.sigma_max[0]).collect();
+    let value = |r: &RingCaseResult| {
+        r.times_years
+            .iter()
+            .zip(&r.sigma_max)
+            .map(|(&t, s)| (t, s / r.sigma_max[0]))
+            .collect()
+    };
     time_series(
         results,
         stem,
@@ -146,9 +161,10 @@ pub fn sigma_max(results: &[RingCaseResult], stem: &Path) -> anyhow::Result<()> 
 pub fn variance(results: &[RingCaseResult], stem: &Path) -> anyhow::Result<()> {
     let value = |r: &RingCaseResult| {
         let v0 = r.radial_variance[0];
-        r.radial_variance
+        r.times_years
             .iter()
-            .map(|v| 100.0 * (v - v0) / v0)
+            .zip(&r.radial_variance)
+            .map(|(&t, v)| (t, 100.0 * (v - v0) / v0))
             .collect()
     };
     time_series(
@@ -157,6 +173,28 @@ pub fn variance(results: &[RingCaseResult], stem: &Path) -> anyhow::Result<()> {
         &Series {
             caption: "Radial spreading of the ring (no binning)",
             y_desc: "growth of radial variance (%)",
+            value: &value,
+            legend: SeriesLabelPosition::UpperLeft,
+        },
+    )
+}
+
+/// The prograde excess δA+ − δA− (particle included in its group) of every case against
+/// time.
+pub fn alignment_excess(results: &[RingCaseResult], stem: &Path) -> anyhow::Result<()> {
+    let value = |r: &RingCaseResult| {
+        r.alignment_times_years
+            .iter()
+            .zip(&r.alignments)
+            .map(|(&t, a)| (t, a[0].prograde_percent - a[0].retrograde_percent))
+            .collect()
+    };
+    time_series(
+        results,
+        stem,
+        &Series {
+            caption: "Prograde excess of particle alignments (dashed: with pressure)",
+            y_desc: "δA+ − δA− (% of particles)",
             value: &value,
             legend: SeriesLabelPosition::UpperLeft,
         },

@@ -167,7 +167,8 @@ pub struct RingOutcome {
 /// Runs a ring-spreading experiment file and writes everything into the output directory.
 pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<RingOutcome> {
     let exp_full = config::load_ring(file)?;
-    let exp: RingExperiment = exp_full.at_scale(opts.scale);
+    let mut exp: RingExperiment = exp_full.at_scale(opts.scale);
+    runner::select_cases(&mut exp.cases, &opts.cases, file)?;
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
     let out: PathBuf = opts
         .out
@@ -178,7 +179,7 @@ pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result
     let start = Instant::now();
     let (results, threads) = runner::with_threads(opts.threads, || {
         (
-            ring_spreading::run_all(&exp, seed, &progress),
+            ring_spreading::run_all(&exp, seed, &progress, &opts.cache),
             rayon::current_num_threads(),
         )
     })?;
@@ -198,6 +199,28 @@ pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result
     crate::plots::sigma_max(&results, &out.join("sigma_max"))?;
     crate::plots::profiles(&results, &out.join("profiles"))?;
     crate::plots::variance(&results, &out.join("variance"))?;
+    write_run_record(file, root, opts, &exp, seed, threads, total, &results, &out)?;
+    Ok(RingOutcome {
+        markdown: md,
+        results,
+        out_dir: out,
+    })
+}
+
+/// Writes `run.toml`: what ran (file, scale, seed, threads, commit) and how long each case
+/// took, with its work counters and phase timers.
+#[allow(clippy::too_many_arguments)]
+pub fn write_run_record(
+    file: &Path,
+    root: &Path,
+    opts: &RunOptions,
+    exp: &RingExperiment,
+    seed: u64,
+    threads: usize,
+    total: f64,
+    results: &[RingCaseResult],
+    out: &Path,
+) -> anyhow::Result<()> {
     let record = RunRecord {
         experiment: exp.experiment.name.clone(),
         file: file
@@ -236,11 +259,7 @@ pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result
         experiment_file: std::fs::read_to_string(file)?,
     };
     std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;
-    Ok(RingOutcome {
-        markdown: md,
-        results,
-        out_dir: out,
-    })
+    Ok(())
 }
 
 /// Rounds to `digits` significant digits, for snapshots.

@@ -1,15 +1,18 @@
 //! The ring-spreading experiment (Sect. 6.1, Table 2): a Gaussian ring on Keplerian orbits,
 //! evolved under the star's gravity and AV, and the fall of its peak surface density.
 
-use crate::config::{Case, RingExperiment};
+use crate::config::{AlignmentSettings, Case, RingExperiment};
 use crate::ic::gaussian_ring;
 use crate::runner::Progress;
+use diagnostics::alignment::{self, AlignmentParams, Alignments, Membership};
 use diagnostics::profile::{Profile, surface_density};
 use diagnostics::ring;
 use rayon::prelude::*;
 use sph_core::eos::SoundSpeed;
 use sph_core::gravity::PointMass;
-use sph_core::{Particles, Simulation, SimulationConfig, StepStats, units};
+use sph_core::{Particles, Simulation, SimulationConfig, StepStats, Vector, units};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// Everything measured in one case.
@@ -19,6 +22,7 @@ pub struct RingCaseResult {
     pub alpha: f64,
     pub switch: String,
     pub av_only_where_converging: bool,
+    pub pressure: bool,
     pub ours: bool,
     pub times_years: Vec<f64>,
     pub sigma_max: Vec<f64>,
@@ -35,6 +39,32 @@ pub struct RingCaseResult {
     pub effective_viscosity: f64,
     pub wall_seconds: f64,
     pub stats: StepStats,
+    /// Times (yr) of the alignment measurements (empty without `[alignments]`).
+    pub alignment_times_years: Vec<f64>,
+    /// δA± at those times, both readings: [particle included, neighbours only].
+    pub alignments: Vec<[Alignments; 2]>,
+    /// The final positions and smoothing lengths (kept in memory for maps, never written).
+    pub final_position: Vec<Vector<2>>,
+    pub final_smoothing_length: Vec<f64>,
+    /// +1 for an anticlockwise ring, −1 for a clockwise one (from its angular momentum).
+    pub rotation_sense: f64,
+}
+
+/// Both readings of the alignment measurement (Sect. 6.2) on a snapshot.
+pub fn measure_alignments(
+    settings: &AlignmentSettings,
+    position: &[Vector<2>],
+    smoothing_length: &[f64],
+    rotation_sense: f64,
+) -> [Alignments; 2] {
+    [Membership::IncludeSelf, Membership::NeighboursOnly].map(|membership| {
+        let prm = AlignmentParams {
+            radius_factor: settings.radius_factor,
+            threshold: settings.threshold,
+            membership,
+        };
+        alignment::alignments(position, smoothing_length, rotation_sense, &prm)
+    })
 }
 
 /// The engine configuration of a case.
@@ -44,7 +74,7 @@ pub fn simulation_config(exp: &RingExperiment, case: &Case) -> SimulationConfig 
     SimulationConfig {
         kernel: n.kernel,
         neighbours: n.neighbours,
-        pressure: p.pressure,
+        pressure: case.pressure.unwrap_or(p.pressure),
         sound_speed: SoundSpeed::Uniform {
             sound_speed: units::isothermal_sound_speed(p.temperature, p.mean_molecular_weight),
         },
@@ -97,6 +127,23 @@ pub fn run_case(
         s.particles.av_multiplier.iter().sum::<f64>() / s.particles.len() as f64
     };
     let mut mean_multiplier = vec![mean_f(&sim)];
+    let sense = alignment::rotation_sense(&sim.particles.position, &sim.particles.velocity);
+    let align_every = exp.alignments.as_ref().map(|a| {
+        (a.interval_years / exp.numerics.sample_interval_years).round() as usize
+    });
+    let (mut alignment_times, mut alignments) = (Vec::new(), Vec::new());
+    let mut measure = |s: &Simulation<2>, t: f64| {
+        if let Some(a) = &exp.alignments {
+            alignment_times.push(t);
+            alignments.push(measure_alignments(
+                a,
+                &s.particles.position,
+                &s.particles.smoothing_length,
+                sense,
+            ));
+        }
+    };
+    measure(&sim, 0.0);
     for k in 1..=blocks {
         sim.advance_block()
             .map_err(|e| anyhow::anyhow!("case `{}`: {e}", case.label))?;
@@ -104,6 +151,9 @@ pub fn run_case(
         sigma_max.push(profile(&sim).maximum());
         variance.push(ring::radial_moments(&sim.particles.position, &sim.particles.mass).1);
         mean_multiplier.push(mean_f(&sim));
+        if align_every.is_some_and(|e| k % e == 0 || k == blocks) {
+            measure(&sim, k as f64 * exp.numerics.sample_interval_years);
+        }
         bar.set_position((k as f64 * exp.numerics.sample_interval_years) as u64);
         bar.set_message(format!("{} steps", sim.stats().substeps));
     }
@@ -116,6 +166,7 @@ pub fn run_case(
         alpha: case.alpha,
         switch: case.switch.label().to_owned(),
         av_only_where_converging: cfg_gate(exp, case),
+        pressure: case.pressure.unwrap_or(exp.physics.pressure),
         ours: case.ours,
         delta_sigma: ring::delta_sigma_percent(
             sigma_max[0],
@@ -132,6 +183,11 @@ pub fn run_case(
         profile_end,
         wall_seconds: start.elapsed().as_secs_f64(),
         stats: sim.stats(),
+        alignment_times_years: alignment_times,
+        alignments,
+        final_position: sim.particles.position.clone(),
+        final_smoothing_length: sim.particles.smoothing_length.clone(),
+        rotation_sense: sense,
     })
 }
 
@@ -140,21 +196,80 @@ fn cfg_gate(exp: &RingExperiment, case: &Case) -> bool {
         .unwrap_or(exp.physics.av_only_where_converging)
 }
 
-/// Runs every case of the experiment, in parallel over cases (each case is itself parallel
-/// over particles); results come back in the file's order.
+/// Results of runs already made in this process, keyed by everything that determines them,
+/// so that `repro all` never runs the same simulation twice (Table 3 reuses Table 2's runs).
+#[derive(Debug, Clone, Default)]
+pub struct RunCache(Arc<Mutex<HashMap<String, RingCaseResult>>>);
+
+/// The cache key of a case: every input of [`run_case`] except the label.
+fn cache_key(exp: &RingExperiment, case: &Case, seed: u64) -> String {
+    // Options a case may leave to [physics] enter with their effective values, so that a
+    // case that says `pressure = false` and one that inherits it share a run.
+    let unlabelled = Case {
+        label: String::new(),
+        ours: false,
+        pressure: Some(case.pressure.unwrap_or(exp.physics.pressure)),
+        av_only_where_converging: Some(cfg_gate(exp, case)),
+        ..case.clone()
+    };
+    format!(
+        "{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{:?}|{seed}",
+        exp.ring,
+        exp.physics,
+        exp.numerics,
+        exp.diagnostics,
+        exp.alignments,
+        unlabelled,
+        simulation_config(exp, case),
+    )
+}
+
+/// Runs every case of the experiment (or those whose labels are in `only`), in parallel over
+/// cases (each case is itself parallel over particles); results come back in the file's
+/// order. Cases already in `cache` are not run again.
 pub fn run_all(
     exp: &RingExperiment,
     seed: u64,
     progress: &Progress,
+    cache: &RunCache,
 ) -> anyhow::Result<Vec<RingCaseResult>> {
-    let bars: Vec<_> = exp
+    let known: Vec<Option<RingCaseResult>> = {
+        let map = cache.0.lock().map_err(|_| anyhow::anyhow!("run cache poisoned"))?;
+        exp.cases
+            .iter()
+            .map(|c| map.get(&cache_key(exp, c, seed)).cloned())
+            .collect()
+    };
+    let todo: Vec<&Case> = exp
         .cases
+        .iter()
+        .zip(&known)
+        .filter(|(_, k)| k.is_none())
+        .map(|(c, _)| c)
+        .collect();
+    let bars: Vec<_> = todo
         .iter()
         .map(|c| progress.bar(&c.label, exp.physics.duration_years.round() as u64))
         .collect();
-    exp.cases
+    let fresh: Vec<RingCaseResult> = todo
         .par_iter()
         .zip(bars.par_iter())
         .map(|(case, bar)| run_case(exp, case, seed, bar))
-        .collect()
+        .collect::<anyhow::Result<_>>()?;
+    let mut map = cache.0.lock().map_err(|_| anyhow::anyhow!("run cache poisoned"))?;
+    for (case, r) in todo.iter().zip(&fresh) {
+        map.insert(cache_key(exp, case, seed), r.clone());
+    }
+    let mut fresh = fresh.into_iter();
+    Ok(exp
+        .cases
+        .iter()
+        .zip(known)
+        .map(|(case, k)| {
+            let mut r = k.unwrap_or_else(|| fresh.next().expect("one result per case run"));
+            r.label = case.label.clone();
+            r.ours = case.ours;
+            r
+        })
+        .collect())
 }

@@ -16,6 +16,10 @@ pub struct RunOptions {
     pub out: Option<PathBuf>,
     /// Show progress bars (they also hide themselves when stderr is not a terminal).
     pub progress: bool,
+    /// Run only the cases with these labels (`None`: every case).
+    pub cases: Option<Vec<String>>,
+    /// Runs already made in this process (shared by `repro all`).
+    pub cache: crate::ring_spreading::RunCache,
 }
 
 impl Default for RunOptions {
@@ -26,8 +30,34 @@ impl Default for RunOptions {
             seed: None,
             out: None,
             progress: true,
+            cases: None,
+            cache: Default::default(),
         }
     }
+}
+
+/// Keeps the cases whose labels `only` lists (all when `None`). When several experiments are
+/// run together, a label may belong to another file; it is an error (listing the file's
+/// labels) only when no case of this file is selected.
+pub fn select_cases(
+    cases: &mut Vec<crate::config::Case>,
+    only: &Option<Vec<String>>,
+    file: &Path,
+) -> anyhow::Result<()> {
+    let Some(only) = only else {
+        return Ok(());
+    };
+    let known: Vec<String> = cases.iter().map(|c| c.label.clone()).collect();
+    cases.retain(|c| only.contains(&c.label));
+    if cases.is_empty() {
+        anyhow::bail!(
+            "{}: no case labelled {}; the cases are: {}",
+            file.display(),
+            only.iter().map(|l| format!("`{l}`")).collect::<Vec<_>>().join(", "),
+            known.join(" | ")
+        );
+    }
+    Ok(())
 }
 
 /// A set of progress bars, one per case.

@@ -51,6 +51,7 @@ fn table1_at_ci_scale() {
         seed: None,
         out: Some(out.clone()),
         progress: false,
+        ..Default::default()
     };
     let (md, res) = repro(&root().join("experiments/table1.toml"), &root(), &opts).unwrap();
     for f in [
@@ -117,6 +118,7 @@ fn figures_1_and_4_at_ci_scale() {
             seed: None,
             out: Some(out.clone()),
             progress: false,
+            ..Default::default()
         };
         repro::switch_map::repro(
             &root().join(format!("experiments/{name}.toml")),

@@ -27,6 +27,7 @@ fn table2_at_ci_scale() {
         seed: None,
         out: Some(out.clone()),
         progress: false,
+        ..Default::default()
     };
     let outcome = repro_ring(&root().join("experiments/table2.toml"), &root(), &opts).unwrap();
     for f in [

@@ -1,0 +1,365 @@
+//! Particle alignments (Sect. 6.2): Table 3 (kind `alignments`) and Figure 3 (kind
+//! `alignment_map`). Both run ring-spreading cases ([`crate::ring_spreading`]), which measure
+//! δA± through the run when the file has an `[alignments]` table; the no-pressure rows of
+//! Table 3 are the runs of Table 2, taken from the run cache in `repro all`.
+
+use crate::config::{self, RingExperiment};
+use crate::paper;
+use crate::ring_spreading::{self, RingCaseResult, measure_alignments};
+use crate::runner::{self, Progress, RunOptions};
+use anyhow::Context;
+use diagnostics::alignment::{self, AlignmentParams, Membership};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use polars::prelude::*;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Loads a ring-layout file at a scale, keeps the selected cases and runs them.
+fn run(
+    file: &Path,
+    root: &Path,
+    opts: &RunOptions,
+) -> anyhow::Result<(RingExperiment, Vec<RingCaseResult>, PathBuf, u64)> {
+    let mut exp = config::load_ring(file)?.at_scale(opts.scale);
+    runner::select_cases(&mut exp.cases, &opts.cases, file)?;
+    let seed = opts.seed.unwrap_or(exp.experiment.seed);
+    let out = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| root.join("results").join(&exp.experiment.name));
+    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    let progress = Progress::new(opts.progress);
+    let start = Instant::now();
+    let (results, threads) = runner::with_threads(opts.threads, || {
+        (
+            ring_spreading::run_all(&exp, seed, &progress, &opts.cache),
+            rayon::current_num_threads(),
+        )
+    })?;
+    let results = results?;
+    let total = start.elapsed().as_secs_f64();
+    crate::report::write_run_record(
+        file, root, opts, &exp, seed, threads, total, &results, &out,
+    )?;
+    Ok((exp, results, out, seed))
+}
+
+/// One row per case: δA± at the end (both readings), at the start, and the paper's values.
+pub fn table3_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
+    let last = |r: &RingCaseResult, k: usize| r.alignments.last().map(|a| a[k]);
+    let first = |r: &RingCaseResult, k: usize| r.alignments.first().map(|a| a[k]);
+    let col = |name: &str, f: &dyn Fn(&RingCaseResult) -> Option<f64>| -> Column {
+        Column::new(name.into(), results.iter().map(f).collect::<Vec<_>>())
+    };
+    let paper_of = |r: &RingCaseResult| {
+        (!r.ours && !r.av_only_where_converging)
+            .then(|| paper::table3_alignments(r.alpha, r.pressure, &r.switch))
+            .flatten()
+    };
+    DataFrame::new_infer_height(vec![
+        Column::new(
+            "case".into(),
+            results.iter().map(|r| r.label.clone()).collect::<Vec<_>>(),
+        ),
+        col("alpha", &|r| Some(r.alpha)),
+        Column::new(
+            "pressure".into(),
+            results.iter().map(|r| r.pressure).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "switch".into(),
+            results.iter().map(|r| r.switch.clone()).collect::<Vec<_>>(),
+        ),
+        col("prograde_pct", &|r| last(r, 0).map(|a| a.prograde_percent)),
+        col("retrograde_pct", &|r| {
+            last(r, 0).map(|a| a.retrograde_percent)
+        }),
+        col("prograde_pct_neighbours_only", &|r| {
+            last(r, 1).map(|a| a.prograde_percent)
+        }),
+        col("retrograde_pct_neighbours_only", &|r| {
+            last(r, 1).map(|a| a.retrograde_percent)
+        }),
+        col("initial_prograde_pct", &|r| {
+            first(r, 0).map(|a| a.prograde_percent)
+        }),
+        col("initial_retrograde_pct", &|r| {
+            first(r, 0).map(|a| a.retrograde_percent)
+        }),
+        col("paper_prograde_pct", &|r| paper_of(r).map(|p| p.0)),
+        col("paper_retrograde_pct", &|r| paper_of(r).map(|p| p.1)),
+        col("wall_time_s", &|r| Some(r.wall_seconds)),
+    ])
+}
+
+/// δA± of every case at every measurement, both readings, in long form.
+pub fn alignment_time_series(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
+    let mut cols: [Vec<f64>; 5] = Default::default();
+    let mut case = Vec::new();
+    for r in results {
+        for (t, a) in r.alignment_times_years.iter().zip(&r.alignments) {
+            case.push(r.label.clone());
+            cols[0].push(*t);
+            cols[1].push(a[0].prograde_percent);
+            cols[2].push(a[0].retrograde_percent);
+            cols[3].push(a[1].prograde_percent);
+            cols[4].push(a[1].retrograde_percent);
+        }
+    }
+    let [t, p, m, p1, m1] = cols;
+    DataFrame::new_infer_height(vec![
+        Column::new("case".into(), case),
+        Column::new("t_yr".into(), t),
+        Column::new("prograde_pct".into(), p),
+        Column::new("retrograde_pct".into(), m),
+        Column::new("prograde_pct_neighbours_only".into(), p1),
+        Column::new("retrograde_pct_neighbours_only".into(), m1),
+    ])
+}
+
+/// The markdown Table 3: ours (both readings) beside the paper's.
+pub fn table3_markdown(
+    exp: &RingExperiment,
+    results: &[RingCaseResult],
+    scale: crate::Scale,
+) -> String {
+    let mut s = format!(
+        "# Table 3: prograde (δA+) and retrograde (δA−) alignments ({} particles, {} yr, scale `{}`)\n\n",
+        exp.ring.particles,
+        exp.physics.duration_years,
+        match scale {
+            crate::Scale::Ci => "ci",
+            crate::Scale::Paper => "paper",
+        }
+    );
+    if let Some(a) = results.first().and_then(|r| r.alignments.first()) {
+        let (p0, m0) = paper::TABLE3_INITIAL;
+        s.push_str(&format!(
+            "Initial random ring: δA+ = {:.1} %, δA− = {:.1} % with the particle in its group \
+             (paper: {p0} %, {m0} %); {:.1} %, {:.1} % with neighbours only.\n\n",
+            a[0].prograde_percent,
+            a[0].retrograde_percent,
+            a[1].prograde_percent,
+            a[1].retrograde_percent
+        ));
+    }
+    s.push_str("| α | pressure | switch | δA+ paper | δA+ ours | δA− paper | δA− ours | excess paper | excess ours | δA+ / δA− neighbours only | wall (s) |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for r in results {
+        let Some(a) = r.alignments.last() else {
+            continue;
+        };
+        let paper = (!r.ours && !r.av_only_where_converging)
+            .then(|| paper::table3_alignments(r.alpha, r.pressure, &r.switch))
+            .flatten();
+        let show = |v: Option<f64>| v.map_or("— (ours)".to_owned(), |v| format!("{v:.0}"));
+        let switch = if r.av_only_where_converging {
+            format!("{} (∇·v<0 only)", r.switch)
+        } else {
+            r.switch.clone()
+        };
+        s.push_str(&format!(
+            "| {:.1} | {} | {} | {} | {:.1} | {} | {:.1} | {} | {:+.1} | {:.1} / {:.1} | {:.0} |\n",
+            r.alpha,
+            if r.pressure { "yes" } else { "no" },
+            switch,
+            show(paper.map(|p| p.0)),
+            a[0].prograde_percent,
+            show(paper.map(|p| p.1)),
+            a[0].retrograde_percent,
+            paper.map_or("—".to_owned(), |p| format!("{:+.0}", p.0 - p.1)),
+            a[0].prograde_percent - a[0].retrograde_percent,
+            a[1].prograde_percent,
+            a[1].retrograde_percent,
+            r.wall_seconds,
+        ));
+    }
+    s.push_str(
+        "\nδA± in % of all particles at the end of the run; a particle's group is the particle \
+         and its neighbours within 0.5 h (columns \"ours\") or the neighbours only (last \
+         column); cc > 0.5 prograde, cc < −0.5 retrograde. Excess = δA+ − δA−.\n",
+    );
+    s
+}
+
+/// Runs a Table 3 (`alignments`) experiment and writes table3.{csv,parquet,md}, the
+/// alignment time series and the excess-against-time figure.
+pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<String> {
+    let (exp, results, out, _) = run(file, root, opts)?;
+    let name = &exp.experiment.name;
+    crate::report::write_frame(&mut table3_frame(&results)?, &out, name)?;
+    crate::report::write_frame(
+        &mut alignment_time_series(&results)?,
+        &out,
+        "alignment_timeseries",
+    )?;
+    crate::plots::alignment_excess(&results, &out.join("excess_vs_time"))?;
+    let md = table3_markdown(&exp, &results, opts.scale);
+    std::fs::write(out.join(format!("{name}.md")), &md)?;
+    Ok(md)
+}
+
+/// Draws the alignment map of Fig. 3: every particle in the window as a faint dot, prograde
+/// groups as red crosses, retrograde as black circles.
+fn map_on<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    window: &config::MapWindow,
+    points: &[(f64, f64, Option<f64>)],
+    threshold: f64,
+    title: &str,
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 18))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(window.x[0]..window.x[1], window.y[0]..window.y[1])?;
+    chart
+        .configure_mesh()
+        .x_desc("x (au)")
+        .y_desc("y (au)")
+        .label_style(("sans-serif", 13))
+        .draw()?;
+    let grey = RGBColor(190, 190, 190);
+    chart.draw_series(
+        points
+            .iter()
+            .map(|&(x, y, _)| Circle::new((x, y), 1, grey.filled())),
+    )?;
+    chart
+        .draw_series(
+            points
+                .iter()
+                .filter(|p| p.2.is_some_and(|c| c > threshold))
+                .map(|&(x, y, _)| Cross::new((x, y), 3, RED.stroke_width(1))),
+        )?
+        .label("prograde (cc > 0.5)")
+        .legend(|(x, y)| Cross::new((x, y), 4, RED.stroke_width(1)));
+    chart
+        .draw_series(
+            points
+                .iter()
+                .filter(|p| p.2.is_some_and(|c| c < -threshold))
+                .map(|&(x, y, _)| Circle::new((x, y), 3, BLACK.stroke_width(1))),
+        )?
+        .label("retrograde (cc < −0.5)")
+        .legend(|(x, y)| Circle::new((x, y), 4, BLACK.stroke_width(1)));
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    Ok(())
+}
+
+/// Runs a Figure 3 (`alignment_map`) experiment: its one case, then the map of its final
+/// state (the particle counted in its group), `fig3.{png,svg}` and `fig3.md` with the counts.
+pub fn repro_map(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<String> {
+    let (exp, results, out, _) = run(file, root, opts)?;
+    let (Some(window), Some(settings), Some(r)) =
+        (&exp.figure, &exp.alignments, results.first())
+    else {
+        anyhow::bail!(
+            "{}: an alignment map needs [figure], [alignments] and one [[case]]",
+            file.display()
+        );
+    };
+    let prm = AlignmentParams {
+        radius_factor: settings.radius_factor,
+        threshold: settings.threshold,
+        membership: Membership::IncludeSelf,
+    };
+    let cc = alignment::coefficients(
+        &r.final_position,
+        &r.final_smoothing_length,
+        r.rotation_sense,
+        &prm,
+    );
+    let inside = |x: &sph_core::Vector<2>| {
+        x[0] >= window.x[0] && x[0] <= window.x[1] && x[1] >= window.y[0] && x[1] <= window.y[1]
+    };
+    let points: Vec<(f64, f64, Option<f64>)> = r
+        .final_position
+        .iter()
+        .zip(&cc)
+        .filter(|(x, _)| inside(x))
+        .map(|(x, c)| (x[0], x[1], *c))
+        .collect();
+    let whole = measure_alignments(
+        settings,
+        &r.final_position,
+        &r.final_smoothing_length,
+        r.rotation_sense,
+    );
+    let n_win = points.len().max(1) as f64;
+    let pct = |f: &dyn Fn(f64) -> bool| {
+        100.0 * points.iter().filter(|p| p.2.is_some_and(f)).count() as f64 / n_win
+    };
+    let (win_pro, win_retro) = (
+        pct(&|c| c > prm.threshold),
+        pct(&|c| c < -prm.threshold),
+    );
+    let title = format!(
+        "{} after {} yr: {:.0} % prograde, {:.0} % retrograde (window)",
+        r.label, exp.physics.duration_years, win_pro, win_retro
+    );
+    crate::plots::register_font();
+    let stem = out.join(&exp.experiment.name);
+    let (png, svg) = (stem.with_extension("png"), stem.with_extension("svg"));
+    map_on(
+        &BitMapBackend::new(&png, (800, 800)).into_drawing_area(),
+        window,
+        &points,
+        prm.threshold,
+        &title,
+    )
+    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
+    map_on(
+        &SVGBackend::new(&svg, (800, 800)).into_drawing_area(),
+        window,
+        &points,
+        prm.threshold,
+        &title,
+    )
+    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
+    let md = format!(
+        "# Figure 3: alignments in a portion of the ring ({} particles, {} yr, case `{}`, scale `{}`)\n\n\
+         | where | particles | δA+ (%) | δA− (%) | excess |\n|---|---|---|---|---|\n\
+         | window x ∈ [{}, {}], y ∈ [{}, {}] au | {} | {:.1} | {:.1} | {:+.1} |\n\
+         | whole ring, particle in its group | {} | {:.1} | {:.1} | {:+.1} |\n\
+         | whole ring, neighbours only | {} | {:.1} | {:.1} | {:+.1} |\n\n\
+         The paper's Fig. 3 disc: 24 % prograde, 10 % retrograde (Sect. 6.2).\n",
+        exp.ring.particles,
+        exp.physics.duration_years,
+        r.label,
+        match opts.scale {
+            crate::Scale::Ci => "ci",
+            crate::Scale::Paper => "paper",
+        },
+        window.x[0],
+        window.x[1],
+        window.y[0],
+        window.y[1],
+        points.len(),
+        win_pro,
+        win_retro,
+        win_pro - win_retro,
+        r.final_position.len(),
+        whole[0].prograde_percent,
+        whole[0].retrograde_percent,
+        whole[0].prograde_percent - whole[0].retrograde_percent,
+        r.final_position.len(),
+        whole[1].prograde_percent,
+        whole[1].retrograde_percent,
+        whole[1].prograde_percent - whole[1].retrograde_percent,
+    );
+    std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
+    Ok(md)
+}
