@@ -1,0 +1,163 @@
+//! Table 3 and Figure 3 end to end at CI scale: every output file, what must hold whatever
+//! the numbers, an insta snapshot of our own numbers, and the run cache (a case run once is
+//! reused, bit for bit, by the next experiment).
+
+use repro::Scale;
+use repro::report::significant;
+use repro::runner::RunOptions;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sph-av-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+fn column(frame: &polars::prelude::DataFrame, name: &str) -> Vec<f64> {
+    let ca = frame.column(name).unwrap().f64().unwrap();
+    (0..ca.len())
+        .map(|i| ca.get(i).unwrap_or(f64::NAN))
+        .collect()
+}
+
+#[test]
+fn table3_at_ci_scale() {
+    let out = scratch("table3");
+    let opts = RunOptions {
+        scale: Scale::Ci,
+        out: Some(out.clone()),
+        progress: false,
+        ..Default::default()
+    };
+    let md = repro::alignments::repro(&root().join("experiments/table3.toml"), &root(), &opts)
+        .unwrap();
+    for f in [
+        "table3.csv",
+        "table3.parquet",
+        "table3.md",
+        "alignment_timeseries.csv",
+        "alignment_timeseries.parquet",
+        "excess_vs_time.png",
+        "excess_vs_time.svg",
+        "run.toml",
+    ] {
+        let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|_| panic!("{f} was not written"));
+        assert!(meta.len() > 100, "{f} is nearly empty");
+    }
+    assert!(md.contains("| 1.0 | yes | NK |"));
+    let file = std::fs::File::open(out.join("table3.parquet")).unwrap();
+    use polars::prelude::SerReader;
+    let frame = polars::prelude::ParquetReader::new(file).finish().unwrap();
+    assert_eq!(frame.height(), 16);
+    let (p0, m0) = (
+        column(&frame, "initial_prograde_pct"),
+        column(&frame, "initial_retrograde_pct"),
+    );
+    // Every case starts from the same random ring, which has no preferred direction: with
+    // 4000 particles a class of ~20 % has a binomial spread of ~0.6 points, and groups
+    // share particles, so |δA+ − δA−| < 3 points is a ~4σ bound.
+    assert!(p0.iter().all(|&p| p == p0[0]) && m0.iter().all(|&m| m == m0[0]));
+    assert!((p0[0] - m0[0]).abs() < 3.0, "initial {} vs {}", p0[0], m0[0]);
+    let (p, m) = (column(&frame, "prograde_pct"), column(&frame, "retrograde_pct"));
+    for (&a, &b) in p.iter().zip(&m) {
+        assert!((0.0..=100.0).contains(&a) && (0.0..=100.0).contains(&b));
+    }
+    // Without AV nothing but the star's shear acts (no pressure) and NK keeps AV off: the
+    // two runs are the same simulation, so their alignments agree exactly.
+    let cases = frame.column("case").unwrap().str().unwrap();
+    let label: Vec<String> = (0..cases.len())
+        .map(|i| cases.get(i).unwrap().to_owned())
+        .collect();
+    let row = |l: &str| label.iter().position(|x| x == l).unwrap();
+    assert_eq!(p[row("α=0.0 None")], p[row("α=1.0 NK")]);
+    assert_eq!(m[row("α=0.0 None")], m[row("α=1.0 NK")]);
+
+    // Snapshot, 4 significant digits (wall times excluded).
+    let mut snap = String::from("case,prograde,retrograde,prograde_nbr_only,retrograde_nbr_only\n");
+    let (p1, m1) = (
+        column(&frame, "prograde_pct_neighbours_only"),
+        column(&frame, "retrograde_pct_neighbours_only"),
+    );
+    for k in 0..frame.height() {
+        snap.push_str(&format!(
+            "{},{},{},{},{}\n",
+            label[k],
+            significant(p[k], 4),
+            significant(m[k], 4),
+            significant(p1[k], 4),
+            significant(m1[k], 4)
+        ));
+    }
+    snap.push_str(&format!(
+        "initial,{},{}\n",
+        significant(p0[0], 4),
+        significant(m0[0], 4)
+    ));
+    insta::assert_snapshot!("table3_ci", snap);
+}
+
+/// Figure 3's case is a Table 3 row: run after Table 3 with the same cache, it is not run
+/// again, and the whole-ring percentages it reports are Table 3's.
+#[test]
+fn fig3_reuses_the_table3_run() {
+    let out = scratch("fig3");
+    let label = "α=1.0 None, pressure".to_owned();
+    let opts = RunOptions {
+        scale: Scale::Ci,
+        out: Some(out.join("table3")),
+        progress: false,
+        cases: Some(vec![label.clone()]),
+        ..Default::default()
+    };
+    let md3 = repro::alignments::repro(&root().join("experiments/table3.toml"), &root(), &opts)
+        .unwrap();
+    let opts = RunOptions {
+        out: Some(out.join("fig3")),
+        ..opts
+    };
+    let md = repro::alignments::repro_map(&root().join("experiments/fig3.toml"), &root(), &opts)
+        .unwrap();
+    for f in ["fig3.png", "fig3.svg", "fig3.md"] {
+        assert!(out.join("fig3").join(f).exists(), "{f} was not written");
+    }
+    // The table row "| 1.0 | yes | None | 35 | x | 11 | y | ..." and the map's
+    // "| whole ring, particle in its group | N | x | y | ..." must carry the same x and y.
+    let row = md3.lines().find(|l| l.starts_with("| 1.0 | yes | None |")).unwrap();
+    let cells: Vec<&str> = row.split('|').map(str::trim).collect();
+    let whole = md
+        .lines()
+        .find(|l| l.contains("whole ring, particle in its group"))
+        .unwrap();
+    let wcells: Vec<&str> = whole.split('|').map(str::trim).collect();
+    assert_eq!((cells[5], cells[7]), (wcells[3], wcells[4]));
+    let run = std::fs::read_to_string(out.join("fig3/run.toml")).unwrap();
+    let run3 = std::fs::read_to_string(out.join("table3/run.toml")).unwrap();
+    let wall = |t: &str| {
+        t.lines()
+            .find(|l| l.starts_with("wall_seconds"))
+            .map(str::to_owned)
+    };
+    // The case's own wall time is the cached one: the run was not repeated.
+    assert_eq!(wall(&run), wall(&run3));
+    assert!(wall(&run).is_some());
+}
+
+/// Selecting a label no case has is an error that lists the cases.
+#[test]
+fn an_unknown_case_label_is_refused_with_the_known_ones() {
+    let opts = RunOptions {
+        scale: Scale::Ci,
+        out: Some(scratch("badcase")),
+        progress: false,
+        cases: Some(vec!["α=9 nothing".into()]),
+        ..Default::default()
+    };
+    let err = repro::alignments::repro(&root().join("experiments/table3.toml"), &root(), &opts)
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("table3.toml") && err.contains("α=9 nothing") && err.contains("α=1.0 NK"));
+}
