@@ -84,6 +84,7 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
         "switch_values" => repro::switch_values::repro(file, root, opts)?.0,
         "switch_map" => repro::switch_map::repro(file, root, opts)?,
         "alignments" => repro::alignments::repro(file, root, opts)?,
+        "b_periodicity" => repro::periodicity::repro(file, root, opts)?.0,
         "alignment_map" => repro::alignments::repro_map(file, root, opts)?,
         other => bail!(
             "{}: experiment kind `{other}` has no runner yet",
@@ -130,9 +131,7 @@ fn main() -> anyhow::Result<()> {
                     if !file.exists() {
                         let known: Vec<String> = experiment_files(&root)?
                             .iter()
-                            .filter_map(|p| {
-                                p.file_stem().map(|s| s.to_string_lossy().into_owned())
-                            })
+                            .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
                             .collect();
                         bail!("no experiment `{name}`: known are {}", known.join(", "));
                     }

@@ -39,9 +39,7 @@ fn run(
     })?;
     let results = results?;
     let total = start.elapsed().as_secs_f64();
-    crate::report::write_run_record(
-        file, root, opts, &exp, seed, threads, total, &results, &out,
-    )?;
+    crate::report::write_run_record(file, root, opts, &exp, seed, threads, total, &results, &out)?;
     Ok((exp, results, out, seed))
 }
 
@@ -263,8 +261,7 @@ where
 /// state (the particle counted in its group), `fig3.{png,svg}` and `fig3.md` with the counts.
 pub fn repro_map(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<String> {
     let (exp, results, out, _) = run(file, root, opts)?;
-    let (Some(window), Some(settings), Some(r)) =
-        (&exp.figure, &exp.alignments, results.first())
+    let (Some(window), Some(settings), Some(r)) = (&exp.figure, &exp.alignments, results.first())
     else {
         anyhow::bail!(
             "{}: an alignment map needs [figure], [alignments] and one [[case]]",
@@ -302,10 +299,7 @@ pub fn repro_map(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<
     let pct = |f: &dyn Fn(f64) -> bool| {
         100.0 * points.iter().filter(|p| p.2.is_some_and(f)).count() as f64 / n_win
     };
-    let (win_pro, win_retro) = (
-        pct(&|c| c > prm.threshold),
-        pct(&|c| c < -prm.threshold),
-    );
+    let (win_pro, win_retro) = (pct(&|c| c > prm.threshold), pct(&|c| c < -prm.threshold));
     let title = format!(
         "{} after {} yr: {:.0} % prograde, {:.0} % retrograde (window)",
         r.label, exp.physics.duration_years, win_pro, win_retro

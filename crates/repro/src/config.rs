@@ -74,6 +74,84 @@ pub struct RingSetup {
     pub star_mass: f64,
 }
 
+/// `[disc]`: a power-law disc Σ ∝ R^(−p) on Keplerian orbits (Figs. 2 and 5).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DiscSetup {
+    pub particles: usize,
+    /// M_sun.
+    pub total_mass: f64,
+    /// au.
+    pub inner_radius: f64,
+    /// au.
+    pub outer_radius: f64,
+    /// p in Σ ∝ R^(−p).
+    pub surface_density_exponent: f64,
+    /// M_sun.
+    pub star_mass: f64,
+    /// Gas closer to the star than this (au) is accreted (0 = never).
+    #[serde(default)]
+    pub accretion_radius: f64,
+}
+
+impl DiscSetup {
+    /// Checks the values against their allowed ranges; `bad(key, value, allowed)` makes the
+    /// error that names the file.
+    pub fn validate(
+        &self,
+        bad: &dyn Fn(&str, String, &str) -> ConfigError,
+    ) -> Result<(), ConfigError> {
+        if self.particles < 100 {
+            return Err(bad(
+                "disc.particles",
+                self.particles.to_string(),
+                "[100, ∞)",
+            ));
+        }
+        if !(self.total_mass > 0.0 && self.total_mass.is_finite()) {
+            return Err(bad(
+                "disc.total_mass",
+                self.total_mass.to_string(),
+                "(0, ∞)",
+            ));
+        }
+        if !(self.inner_radius > 0.0 && self.inner_radius < self.outer_radius) {
+            return Err(bad(
+                "disc.inner_radius",
+                self.inner_radius.to_string(),
+                "(0, outer_radius)",
+            ));
+        }
+        if !self.outer_radius.is_finite() {
+            return Err(bad(
+                "disc.outer_radius",
+                self.outer_radius.to_string(),
+                "finite",
+            ));
+        }
+        let p = self.surface_density_exponent;
+        if !(-2.0..=4.0).contains(&p) {
+            return Err(bad(
+                "disc.surface_density_exponent",
+                p.to_string(),
+                "[-2, 4]",
+            ));
+        }
+        if !(self.star_mass > 0.0 && self.star_mass.is_finite()) {
+            return Err(bad("disc.star_mass", self.star_mass.to_string(), "(0, ∞)"));
+        }
+        let acc = self.accretion_radius;
+        if !(acc >= 0.0 && acc < self.inner_radius) {
+            return Err(bad(
+                "disc.accretion_radius",
+                acc.to_string(),
+                "[0, inner_radius)",
+            ));
+        }
+        Ok(())
+    }
+}
+
 /// `[physics]`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -441,8 +519,18 @@ impl RingExperiment {
             )?;
         }
         if let Some(w) = &self.figure {
-            c.check("figure.x", w.x[1], w.x[0] < w.x[1], "[min, max] with min < max")?;
-            c.check("figure.y", w.y[1], w.y[0] < w.y[1], "[min, max] with min < max")?;
+            c.check(
+                "figure.x",
+                w.x[1],
+                w.x[0] < w.x[1],
+                "[min, max] with min < max",
+            )?;
+            c.check(
+                "figure.y",
+                w.y[1],
+                w.y[0] < w.y[1],
+                "[min, max] with min < max",
+            )?;
         }
         if let Some(np) = self.scale.ci.particles {
             c.check("scale.ci.particles", np as f64, np >= 100, "[100, ∞)")?;

@@ -45,3 +45,48 @@ pub fn ring_initial_h(ring: &RingSetup, neighbours: f64, particle_mass: f64) -> 
         ring.total_mass / ((2.0 * std::f64::consts::PI).powf(1.5) * ring.radius * ring.width);
     sph_core::kernel::eta_for_neighbours(neighbours, 2) * (particle_mass / sigma_peak).sqrt()
 }
+
+/// Positions, velocities and masses of a power-law disc Σ ∝ R^(−p) between `inner_radius`
+/// and `outer_radius`: radii from the inverse of the mass distribution
+/// M(<R) ∝ R^(2−p) (∝ ln R for p = 2), uniform azimuths, exactly circular Keplerian
+/// velocities about the star (the pressure correction to v_φ, of order (c/v_K)² ≈ 4e-4 at
+/// 10 K and 10 au, is left out), equal masses, in spatial order.
+pub fn power_law_disc(
+    disc: &crate::config::DiscSetup,
+    seed: u64,
+) -> (Vec<Vector<2>>, Vec<Vector<2>>, Vec<f64>) {
+    let mut rng = Rng::new(seed);
+    let (a, b, p) = (
+        disc.inner_radius,
+        disc.outer_radius,
+        disc.surface_density_exponent,
+    );
+    let mut pos = Vec::with_capacity(disc.particles);
+    let mut vel = Vec::with_capacity(disc.particles);
+    for _ in 0..disc.particles {
+        let u = rng.uniform();
+        let phi = 2.0 * std::f64::consts::PI * rng.uniform();
+        let r = if (p - 2.0).abs() < 1e-12 {
+            a * (b / a).powf(u)
+        } else {
+            let q = 2.0 - p;
+            (a.powf(q) + u * (b.powf(q) - a.powf(q))).powf(1.0 / q)
+        };
+        let v = (sph_core::units::G * disc.star_mass / r).sqrt();
+        let (s, c) = phi.sin_cos();
+        pos.push(Vector::<2>::new(r * c, r * s));
+        vel.push(Vector::<2>::new(-v * s, v * c));
+    }
+    let order = sph_core::particles::spatial_order(&pos);
+    let pos = order.iter().map(|&k| pos[k]).collect();
+    let vel = order.iter().map(|&k| vel[k]).collect();
+    let m = disc.total_mass / disc.particles as f64;
+    (pos, vel, vec![m; disc.particles])
+}
+
+/// First guess of h on a power-law disc, from its mean surface density.
+pub fn disc_initial_h(disc: &crate::config::DiscSetup, neighbours: f64) -> f64 {
+    let area = std::f64::consts::PI * (disc.outer_radius.powi(2) - disc.inner_radius.powi(2));
+    let per_area = disc.particles as f64 / area;
+    sph_core::kernel::eta_for_neighbours(neighbours, 2) / per_area.sqrt()
+}

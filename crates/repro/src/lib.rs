@@ -11,6 +11,7 @@ pub mod alignments;
 pub mod config;
 pub mod ic;
 pub mod paper;
+pub mod periodicity;
 pub mod plots;
 pub mod report;
 pub mod ring_spreading;

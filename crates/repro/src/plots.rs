@@ -91,12 +91,7 @@ where
         let points = (what.value)(r);
         // Runs with pressure are dashed, so that a repeated colour stays readable.
         let drawn = if r.pressure {
-            chart.draw_series(DashedLineSeries::new(
-                points,
-                8,
-                5,
-                color.stroke_width(2),
-            ))?
+            chart.draw_series(DashedLineSeries::new(points, 8, 5, color.stroke_width(2)))?
         } else {
             chart.draw_series(LineSeries::new(points, color.stroke_width(2)))?
         };

@@ -128,9 +128,10 @@ pub fn run_case(
     };
     let mut mean_multiplier = vec![mean_f(&sim)];
     let sense = alignment::rotation_sense(&sim.particles.position, &sim.particles.velocity);
-    let align_every = exp.alignments.as_ref().map(|a| {
-        (a.interval_years / exp.numerics.sample_interval_years).round() as usize
-    });
+    let align_every = exp
+        .alignments
+        .as_ref()
+        .map(|a| (a.interval_years / exp.numerics.sample_interval_years).round() as usize);
     let (mut alignment_times, mut alignments) = (Vec::new(), Vec::new());
     let mut measure = |s: &Simulation<2>, t: f64| {
         if let Some(a) = &exp.alignments {
@@ -234,7 +235,10 @@ pub fn run_all(
     cache: &RunCache,
 ) -> anyhow::Result<Vec<RingCaseResult>> {
     let known: Vec<Option<RingCaseResult>> = {
-        let map = cache.0.lock().map_err(|_| anyhow::anyhow!("run cache poisoned"))?;
+        let map = cache
+            .0
+            .lock()
+            .map_err(|_| anyhow::anyhow!("run cache poisoned"))?;
         exp.cases
             .iter()
             .map(|c| map.get(&cache_key(exp, c, seed)).cloned())
@@ -256,7 +260,10 @@ pub fn run_all(
         .zip(bars.par_iter())
         .map(|(case, bar)| run_case(exp, case, seed, bar))
         .collect::<anyhow::Result<_>>()?;
-    let mut map = cache.0.lock().map_err(|_| anyhow::anyhow!("run cache poisoned"))?;
+    let mut map = cache
+        .0
+        .lock()
+        .map_err(|_| anyhow::anyhow!("run cache poisoned"))?;
     for (case, r) in todo.iter().zip(&fresh) {
         map.insert(cache_key(exp, case, seed), r.clone());
     }

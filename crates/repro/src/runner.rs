@@ -53,7 +53,10 @@ pub fn select_cases(
         anyhow::bail!(
             "{}: no case labelled {}; the cases are: {}",
             file.display(),
-            only.iter().map(|l| format!("`{l}`")).collect::<Vec<_>>().join(", "),
+            only.iter()
+                .map(|l| format!("`{l}`"))
+                .collect::<Vec<_>>()
+                .join(", "),
             known.join(" | ")
         );
     }

@@ -33,8 +33,8 @@ fn table3_at_ci_scale() {
         progress: false,
         ..Default::default()
     };
-    let md = repro::alignments::repro(&root().join("experiments/table3.toml"), &root(), &opts)
-        .unwrap();
+    let md =
+        repro::alignments::repro(&root().join("experiments/table3.toml"), &root(), &opts).unwrap();
     for f in [
         "table3.csv",
         "table3.parquet",
@@ -61,8 +61,16 @@ fn table3_at_ci_scale() {
     // 4000 particles a class of ~20 % has a binomial spread of ~0.6 points, and groups
     // share particles, so |δA+ − δA−| < 3 points is a ~4σ bound.
     assert!(p0.iter().all(|&p| p == p0[0]) && m0.iter().all(|&m| m == m0[0]));
-    assert!((p0[0] - m0[0]).abs() < 3.0, "initial {} vs {}", p0[0], m0[0]);
-    let (p, m) = (column(&frame, "prograde_pct"), column(&frame, "retrograde_pct"));
+    assert!(
+        (p0[0] - m0[0]).abs() < 3.0,
+        "initial {} vs {}",
+        p0[0],
+        m0[0]
+    );
+    let (p, m) = (
+        column(&frame, "prograde_pct"),
+        column(&frame, "retrograde_pct"),
+    );
     for (&a, &b) in p.iter().zip(&m) {
         assert!((0.0..=100.0).contains(&a) && (0.0..=100.0).contains(&b));
     }
@@ -113,8 +121,8 @@ fn fig3_reuses_the_table3_run() {
         cases: Some(vec![label.clone()]),
         ..Default::default()
     };
-    let md3 = repro::alignments::repro(&root().join("experiments/table3.toml"), &root(), &opts)
-        .unwrap();
+    let md3 =
+        repro::alignments::repro(&root().join("experiments/table3.toml"), &root(), &opts).unwrap();
     let opts = RunOptions {
         out: Some(out.join("fig3")),
         ..opts
@@ -126,7 +134,10 @@ fn fig3_reuses_the_table3_run() {
     }
     // The table row "| 1.0 | yes | None | 35 | x | 11 | y | ..." and the map's
     // "| whole ring, particle in its group | N | x | y | ..." must carry the same x and y.
-    let row = md3.lines().find(|l| l.starts_with("| 1.0 | yes | None |")).unwrap();
+    let row = md3
+        .lines()
+        .find(|l| l.starts_with("| 1.0 | yes | None |"))
+        .unwrap();
     let cells: Vec<&str> = row.split('|').map(str::trim).collect();
     let whole = md
         .lines()

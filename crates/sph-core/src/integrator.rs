@@ -277,6 +277,16 @@ impl<const D: usize> Simulation<D> {
 
     /// Advances every particle by exactly dt_max; all are synchronised on return.
     pub fn advance_block(&mut self) -> Result<(), SphError> {
+        self.advance_block_observed(&mut |_, _| {})
+    }
+
+    /// As [`Self::advance_block`], calling `observe(self, active)` after every substep, when
+    /// the active particles have fresh h, ρ, gradients, switch values and accelerations (and
+    /// have been kicked to the substep's end). For time series finer than dt_max.
+    pub fn advance_block_observed(
+        &mut self,
+        observe: &mut dyn FnMut(&Self, &[u32]),
+    ) -> Result<(), SphError> {
         let end = self.tick + self.step_ticks(0);
         while self.tick < end {
             let clock = std::time::Instant::now();
@@ -325,9 +335,21 @@ impl<const D: usize> Simulation<D> {
                 self.step_start[i as usize] = tick;
                 self.open_kick(i as usize);
             }
+            observe(self, &active);
         }
         self.accrete();
         Ok(())
+    }
+
+    /// True if particle i is inside some point mass's accretion radius: it will be removed at
+    /// the next synchronisation point, so it may take the smallest step even where it needs
+    /// a smaller one (its path inside the sink does not matter).
+    fn inside_accretion_radius(&self, i: usize) -> bool {
+        let t = self.time();
+        let x = self.particles.position[i];
+        self.point_masses.iter().any(|m| {
+            m.accretion_radius > 0.0 && (x - m.position::<D>(t)).norm() < m.accretion_radius
+        })
     }
 
     /// At a synchronisation point, removes every particle within the accretion radius of a
@@ -400,7 +422,7 @@ impl<const D: usize> Simulation<D> {
         for (k, &i) in active.iter().enumerate() {
             let i = i as usize;
             let want = dt[k];
-            if want < dt_min {
+            if want < dt_min && !self.inside_accretion_radius(i) {
                 return Err(SphError::TimeStepTooSmall {
                     particle: i,
                     dt: want,
