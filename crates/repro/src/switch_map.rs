@@ -204,6 +204,7 @@ pub fn repro(file: &Path, root: &Path, opts: &crate::runner::RunOptions) -> anyh
             message: e.to_string(),
         })?;
     exp.values.validate(file)?;
+    let start = std::time::Instant::now();
     if exp.figure.which != "fig1" && exp.figure.which != "fig4" {
         return Err(crate::ConfigError::Invalid {
             file: file.to_owned(),
@@ -304,6 +305,7 @@ pub fn repro(file: &Path, root: &Path, opts: &crate::runner::RunOptions) -> anyh
         experiment = (exp.meta().name.clone())
         seed = (seed as i64)
         git_commit = (crate::runner::git_commit(root))
+        total_wall_seconds = (start.elapsed().as_secs_f64())
         experiment_file = text
     };
     std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;
