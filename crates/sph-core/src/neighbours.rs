@@ -169,6 +169,63 @@ impl<const D: usize> Tree<D> {
         (0..D).any(|a| x[a] < node.reach_lo[a] || x[a] > node.reach_hi[a])
     }
 
+    /// The tree's topology: the particle order and, per node, (start, end, left, right).
+    /// With the current positions and smoothing lengths it determines the tree completely
+    /// (boxes are recomputed by [`Tree::refit`]), so a checkpoint can restore it exactly.
+    pub fn topology(&self) -> (Vec<u32>, Vec<[u32; 4]>) {
+        let links = self
+            .nodes
+            .iter()
+            .map(|n| [n.start, n.end, n.left, n.right])
+            .collect();
+        (self.order.clone(), links)
+    }
+
+    /// Rebuilds a tree from its [`Tree::topology`], refitted to `position` and
+    /// `smoothing_length`. `None` if the topology does not fit the particle count.
+    pub fn from_topology(
+        order: Vec<u32>,
+        links: &[[u32; 4]],
+        position: &[Vector<D>],
+        smoothing_length: &[f64],
+    ) -> Option<Self> {
+        let n = position.len();
+        let nodes_ok = links.iter().all(|l| {
+            l[0] <= l[1]
+                && l[1] as usize <= n
+                && (l[2] as usize) < links.len().max(1)
+                && (l[3] as usize) < links.len().max(1)
+        });
+        if order.len() != n || order.iter().any(|&p| p as usize >= n) || !nodes_ok {
+            return None;
+        }
+        let zero = Vector::<D>::zeros();
+        let nodes = links
+            .iter()
+            .map(|l| Node {
+                lo: zero,
+                hi: zero,
+                h_max: 0.0,
+                reach_lo: zero,
+                reach_hi: zero,
+                start: l[0],
+                end: l[1],
+                left: l[2],
+                right: l[3],
+            })
+            .collect();
+        let mut tree = Tree {
+            nodes,
+            order,
+            sorted_position: Vec::new(),
+            sorted_h: Vec::new(),
+        };
+        if !tree.nodes.is_empty() {
+            tree.refit(position, smoothing_length);
+        }
+        Some(tree)
+    }
+
     /// Particle indices in tree order: neighbours in space are neighbours in this list.
     pub fn order(&self) -> &[u32] {
         &self.order

@@ -32,6 +32,24 @@ pub trait ViscositySwitch<const D: usize>: Send + Sync {
     /// (see [`crate::particles::retain_by`]) so that it stays indexed like the particles.
     fn retain(&mut self, _keep: &[bool]) {}
 
+    /// The switch's own per-particle state (e.g. α_i), flattened, for checkpoints.
+    fn state(&self) -> Vec<f64> {
+        Vec::new()
+    }
+
+    /// Restores what [`ViscositySwitch::state`] returned; `Err` if it does not fit.
+    fn restore(&mut self, state: &[f64]) -> Result<(), String> {
+        if state.is_empty() {
+            Ok(())
+        } else {
+            Err(format!(
+                "switch `{}` has no state, the checkpoint holds {} values",
+                self.name(),
+                state.len()
+            ))
+        }
+    }
+
     /// Returns the multiplier f_i for each active particle `active[k]`, whose current time
     /// step is `dt[k]` (for switches that integrate a state in time).
     fn update(&mut self, ctx: &SwitchContext<'_, D>, active: &[u32], dt: &[f64]) -> Vec<f64>;

@@ -140,6 +140,23 @@ impl<const D: usize> ViscositySwitch<D> for CullenDehnen {
         retain_by(&mut self.alpha, keep);
         retain_by(&mut self.alpha_loc, keep);
     }
+    /// α_i followed by α_loc,i.
+    fn state(&self) -> Vec<f64> {
+        [self.alpha.as_slice(), self.alpha_loc.as_slice()].concat()
+    }
+    fn restore(&mut self, state: &[f64]) -> Result<(), String> {
+        let n = self.alpha.len();
+        if state.len() != 2 * n {
+            return Err(format!(
+                "CD10 holds {} values (α, α_loc), the checkpoint {}",
+                2 * n,
+                state.len()
+            ));
+        }
+        self.alpha = state[..n].to_vec();
+        self.alpha_loc = state[n..].to_vec();
+        Ok(())
+    }
     fn update(&mut self, ctx: &SwitchContext<'_, D>, active: &[u32], dt: &[f64]) -> Vec<f64> {
         let p = ctx.particles;
         let prm = self.params;

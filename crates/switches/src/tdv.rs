@@ -104,6 +104,20 @@ impl<const D: usize> ViscositySwitch<D> for Tdv {
     fn retain(&mut self, keep: &[bool]) {
         retain_by(&mut self.alpha, keep);
     }
+    fn state(&self) -> Vec<f64> {
+        self.alpha.clone()
+    }
+    fn restore(&mut self, state: &[f64]) -> Result<(), String> {
+        if state.len() != self.alpha.len() {
+            return Err(format!(
+                "TDV holds {} α values, the checkpoint {}",
+                self.alpha.len(),
+                state.len()
+            ));
+        }
+        self.alpha = state.to_vec();
+        Ok(())
+    }
     fn update(&mut self, ctx: &SwitchContext<'_, D>, active: &[u32], dt: &[f64]) -> Vec<f64> {
         let p = ctx.particles;
         let params = self.params;

@@ -1,0 +1,359 @@
+//! Checkpoints: the complete state of a [`Simulation`] at a synchronisation point, so that a
+//! resumed run is bit-identical to an uninterrupted one.
+//!
+//! What is saved: every particle field, each particle's block level, step start and
+//! half-step velocity, the integer clock, the work counters, the accreted gas, the switch's
+//! own state, and the neighbour tree's topology (its boxes are recomputed from the positions:
+//! the order in which neighbour sums run, and so their round-off, is the tree's). The engine
+//! configuration, point masses and switch come from the experiment again; a fingerprint
+//! string written by the caller (e.g. the experiment's text) is checked on reading, so a
+//! checkpoint is never resumed under other parameters.
+//!
+//! Format: little-endian binary, a magic word, a version, D, N, then the fields. Files are
+//! written to `<path>.tmp` and renamed, so a checkpoint on disk is always complete.
+
+use crate::gravity::PointMass;
+use crate::integrator::{Accretion, Simulation, SimulationConfig};
+use crate::neighbours::Tree;
+use crate::switch::ViscositySwitch;
+use crate::{Matrix, Vector};
+use std::io::Write;
+use std::path::Path;
+use thiserror::Error;
+
+const MAGIC: &[u8; 8] = b"SPHAVCK1";
+
+/// Why a checkpoint could not be written or read.
+#[derive(Debug, Error)]
+pub enum CheckpointError {
+    #[error("{path}: {source}")]
+    Io {
+        path: String,
+        source: std::io::Error,
+    },
+    #[error("{path}: not a valid checkpoint: {why}")]
+    Format { path: String, why: String },
+    #[error(
+        "{path}: written for other parameters (fingerprint differs); remove it or run without --resume"
+    )]
+    Mismatch { path: String },
+    #[error("checkpoints are written at synchronisation points only")]
+    NotSynchronised,
+}
+
+struct Enc(Vec<u8>);
+
+impl Enc {
+    fn u32(&mut self, v: u32) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn u64(&mut self, v: u64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64(&mut self, v: f64) {
+        self.0.extend_from_slice(&v.to_le_bytes());
+    }
+    fn f64s(&mut self, v: &[f64]) {
+        self.u64(v.len() as u64);
+        v.iter().for_each(|&x| self.f64(x));
+    }
+    fn bytes(&mut self, b: &[u8]) {
+        self.u64(b.len() as u64);
+        self.0.extend_from_slice(b);
+    }
+    fn vectors<const D: usize>(&mut self, v: &[Vector<D>]) {
+        v.iter().for_each(|x| x.iter().for_each(|&c| self.f64(c)));
+    }
+    fn matrices<const D: usize>(&mut self, v: &[Matrix<D>]) {
+        v.iter().for_each(|m| m.iter().for_each(|&c| self.f64(c)));
+    }
+}
+
+struct Dec<'a> {
+    data: &'a [u8],
+    at: usize,
+}
+
+impl Dec<'_> {
+    fn take(&mut self, n: usize) -> Result<&[u8], String> {
+        let end = self.at.checked_add(n).filter(|&e| e <= self.data.len());
+        let end = end.ok_or_else(|| format!("truncated at byte {}", self.at))?;
+        let s = &self.data[self.at..end];
+        self.at = end;
+        Ok(s)
+    }
+    fn u32(&mut self) -> Result<u32, String> {
+        Ok(u32::from_le_bytes(
+            self.take(4)?.try_into().expect("4 bytes"),
+        ))
+    }
+    fn u64(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn f64(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(
+            self.take(8)?.try_into().expect("8 bytes"),
+        ))
+    }
+    fn len(&mut self, limit: usize) -> Result<usize, String> {
+        let n = self.u64()? as usize;
+        if n > limit {
+            return Err(format!("length {n} exceeds {limit}"));
+        }
+        Ok(n)
+    }
+    fn f64s(&mut self, limit: usize) -> Result<Vec<f64>, String> {
+        let n = self.len(limit)?;
+        (0..n).map(|_| self.f64()).collect()
+    }
+    fn bytes(&mut self) -> Result<Vec<u8>, String> {
+        let n = self.len(self.data.len())?;
+        Ok(self.take(n)?.to_vec())
+    }
+    fn vectors<const D: usize>(&mut self, n: usize) -> Result<Vec<Vector<D>>, String> {
+        (0..n)
+            .map(|_| {
+                let mut v = Vector::<D>::zeros();
+                for c in v.iter_mut() {
+                    *c = self.f64()?;
+                }
+                Ok(v)
+            })
+            .collect()
+    }
+    fn matrices<const D: usize>(&mut self, n: usize) -> Result<Vec<Matrix<D>>, String> {
+        (0..n)
+            .map(|_| {
+                let mut m = Matrix::<D>::zeros();
+                for c in m.iter_mut() {
+                    *c = self.f64()?;
+                }
+                Ok(m)
+            })
+            .collect()
+    }
+    fn scalars(&mut self, n: usize) -> Result<Vec<f64>, String> {
+        (0..n).map(|_| self.f64()).collect()
+    }
+    fn u32s(&mut self, n: usize) -> Result<Vec<u32>, String> {
+        (0..n).map(|_| self.u32()).collect()
+    }
+}
+
+impl<const D: usize> Simulation<D> {
+    /// Writes the state to `path` (atomically: `<path>.tmp`, then a rename). Only at a
+    /// synchronisation point, i.e. between calls of [`Simulation::advance_block`].
+    pub fn write_checkpoint(&self, path: &Path, fingerprint: &str) -> Result<(), CheckpointError> {
+        let block = 1u64 << self.config.max_levels;
+        if !self.tick.is_multiple_of(block) {
+            return Err(CheckpointError::NotSynchronised);
+        }
+        let p = &self.particles;
+        let n = p.len();
+        let mut e = Enc(Vec::with_capacity(64 + n * (40 + 12 * D + 3 * D * D * 8)));
+        e.0.extend_from_slice(MAGIC);
+        e.u32(1);
+        e.u32(D as u32);
+        e.u64(n as u64);
+        e.bytes(fingerprint.as_bytes());
+        e.u64(self.tick);
+        e.u32(self.refits_since_build);
+        let s = &self.stats;
+        e.u64(s.substeps);
+        e.u64(s.particle_updates);
+        e.u64(s.interactions);
+        e.f64(s.av_dissipated);
+        e.u64(self.accreted.len() as u64);
+        for a in &self.accreted {
+            e.u64(a.particles as u64);
+            e.f64(a.mass);
+            e.vectors(std::slice::from_ref(&a.momentum));
+        }
+        p.id.iter().for_each(|&v| e.u32(v));
+        e.vectors(&p.position);
+        e.vectors(&p.velocity);
+        for field in [
+            &p.mass,
+            &p.smoothing_length,
+            &p.density,
+            &p.omega,
+            &p.pressure,
+            &p.sound_speed,
+        ] {
+            field.iter().for_each(|&v| e.f64(v));
+        }
+        e.vectors(&p.acceleration);
+        p.av_heating.iter().for_each(|&v| e.f64(v));
+        e.matrices(&p.velocity_gradient);
+        e.matrices(&p.velocity_gradient_exact);
+        e.matrices(&p.acceleration_gradient_exact);
+        p.signal_speed.iter().for_each(|&v| e.f64(v));
+        p.av_multiplier.iter().for_each(|&v| e.f64(v));
+        p.neighbour_count.iter().for_each(|&v| e.u32(v));
+        self.level.iter().for_each(|&v| e.u32(v));
+        self.step_start.iter().for_each(|&v| e.u64(v));
+        e.vectors(&self.velocity_half);
+        e.f64s(&self.switch.state());
+        let (order, links) = self.tree.topology();
+        e.u64(order.len() as u64);
+        order.iter().for_each(|&v| e.u32(v));
+        e.u64(links.len() as u64);
+        links.iter().flatten().for_each(|&v| e.u32(v));
+        e.0.extend_from_slice(MAGIC);
+
+        let name = path.display().to_string();
+        let io = |source| CheckpointError::Io {
+            path: name.clone(),
+            source,
+        };
+        let tmp = path.with_extension("tmp");
+        let mut f = std::fs::File::create(&tmp).map_err(io)?;
+        f.write_all(&e.0).map_err(io)?;
+        f.sync_all().map_err(io)?;
+        std::fs::rename(&tmp, path).map_err(io)?;
+        Ok(())
+    }
+
+    /// Reads a checkpoint written by [`Simulation::write_checkpoint`] and continues the run
+    /// with `config`, `point_masses` and a freshly built `switch` (sized by the checkpoint).
+    pub fn resume(
+        path: &Path,
+        fingerprint: &str,
+        point_masses: Vec<PointMass>,
+        config: SimulationConfig,
+        mut switch: Box<dyn ViscositySwitch<D>>,
+    ) -> Result<Self, CheckpointError> {
+        let name = path.display().to_string();
+        let data = std::fs::read(path).map_err(|source| CheckpointError::Io {
+            path: name.clone(),
+            source,
+        })?;
+        let bad = |why: String| CheckpointError::Format {
+            path: name.clone(),
+            why,
+        };
+        config.validate().map_err(|e| bad(e.to_string()))?;
+        let mut d = Dec { data: &data, at: 0 };
+        if d.take(8).map_err(&bad)? != MAGIC {
+            return Err(bad("wrong magic word".into()));
+        }
+        let version = d.u32().map_err(&bad)?;
+        let dim = d.u32().map_err(&bad)?;
+        if version != 1 || dim as usize != D {
+            return Err(bad(format!(
+                "version {version}, dimension {dim}; expected 1, {D}"
+            )));
+        }
+        let n = d.u64().map_err(&bad)? as usize;
+        if n == 0 || n.saturating_mul(8) > data.len() {
+            return Err(bad(format!("particle count {n} does not fit the file")));
+        }
+        if d.bytes().map_err(&bad)? != fingerprint.as_bytes() {
+            return Err(CheckpointError::Mismatch { path: name });
+        }
+        let mut sim = (|| -> Result<Self, String> {
+            let tick = d.u64()?;
+            let refits_since_build = d.u32()?;
+            let mut stats = crate::StepStats {
+                substeps: d.u64()?,
+                particle_updates: d.u64()?,
+                interactions: d.u64()?,
+                av_dissipated: d.f64()?,
+                ..Default::default()
+            };
+            stats.phase_seconds = Default::default();
+            let masses = d.len(point_masses.len())?;
+            if masses != point_masses.len() {
+                return Err(format!(
+                    "{masses} point masses in the file, {} in the experiment",
+                    point_masses.len()
+                ));
+            }
+            let mut accreted = Vec::new();
+            for _ in 0..masses {
+                let particles = d.u64()? as usize;
+                let mass = d.f64()?;
+                let momentum = d.vectors::<D>(1)?[0];
+                accreted.push(Accretion {
+                    particles,
+                    mass,
+                    momentum,
+                });
+            }
+            let id = d.u32s(n)?;
+            let position = d.vectors(n)?;
+            let velocity = d.vectors(n)?;
+            let mass = d.scalars(n)?;
+            let mut particles =
+                crate::Particles::new(position, velocity, mass, 1.0).map_err(|e| e.to_string())?;
+            particles.id = id;
+            particles.smoothing_length = d.scalars(n)?;
+            particles.density = d.scalars(n)?;
+            particles.omega = d.scalars(n)?;
+            particles.pressure = d.scalars(n)?;
+            particles.sound_speed = d.scalars(n)?;
+            particles.acceleration = d.vectors(n)?;
+            particles.av_heating = d.scalars(n)?;
+            particles.velocity_gradient = d.matrices(n)?;
+            particles.velocity_gradient_exact = d.matrices(n)?;
+            particles.acceleration_gradient_exact = d.matrices(n)?;
+            particles.signal_speed = d.scalars(n)?;
+            particles.av_multiplier = d.scalars(n)?;
+            particles.neighbour_count = d.u32s(n)?;
+            let level = d.u32s(n)?;
+            if level.iter().any(|&l| l > config.max_levels) {
+                return Err("a block level exceeds max_levels".into());
+            }
+            let step_start = (0..n).map(|_| d.u64()).collect::<Result<Vec<_>, _>>()?;
+            let velocity_half = d.vectors(n)?;
+            let state = d.f64s(data.len() / 8)?;
+            let order_len = d.len(n)?;
+            let order = d.u32s(order_len)?;
+            let links_len = d.len(data.len() / 16)?;
+            let flat = d.u32s(4 * links_len)?;
+            let links: Vec<[u32; 4]> = flat
+                .chunks_exact(4)
+                .map(|c| [c[0], c[1], c[2], c[3]])
+                .collect();
+            if d.take(8)? != MAGIC {
+                return Err("missing end marker".into());
+            }
+            let tree = if links.is_empty() {
+                Tree::default()
+            } else {
+                Tree::from_topology(
+                    order,
+                    &links,
+                    &particles.position,
+                    &particles.smoothing_length,
+                )
+                .ok_or("tree topology does not fit the particles")?
+            };
+            switch.init(n);
+            switch.restore(&state)?;
+            Ok(Simulation {
+                predicted: velocity_half.clone(),
+                neighbours: vec![Vec::new(); n],
+                particles,
+                point_masses,
+                config,
+                switch,
+                tick,
+                level,
+                step_start,
+                velocity_half,
+                tree,
+                refits_since_build,
+                stats,
+                accreted,
+            })
+        })()
+        .map_err(bad)?;
+        // The neighbour lists are rebuilt for every particle that becomes active; inactive
+        // particles' lists are never read.
+        sim.neighbours.shrink_to_fit();
+        Ok(sim)
+    }
+}

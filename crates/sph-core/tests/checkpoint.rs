@@ -1,0 +1,166 @@
+//! A run resumed from a checkpoint is bit-identical to an uninterrupted one.
+mod common;
+use sph_core::checkpoint::CheckpointError;
+use sph_core::eos::SoundSpeed;
+use sph_core::gravity::PointMass;
+use sph_core::particles::divergence;
+use sph_core::switch::{SwitchContext, ViscositySwitch};
+use sph_core::{Particles, Simulation, SimulationConfig, TimeStepping, Vector};
+use std::f64::consts::PI;
+
+/// A switch with memory, so that its state must survive the checkpoint: m_i relaxes half
+/// way towards 1/(1 + |∇·v| h/c) at every step of particle i.
+#[derive(Default)]
+struct Memory(Vec<f64>);
+
+impl ViscositySwitch<2> for Memory {
+    fn name(&self) -> &str {
+        "memory"
+    }
+    fn init(&mut self, n: usize) {
+        self.0 = vec![1.0; n];
+    }
+    fn state(&self) -> Vec<f64> {
+        self.0.clone()
+    }
+    fn restore(&mut self, state: &[f64]) -> Result<(), String> {
+        (state.len() == self.0.len())
+            .then(|| self.0 = state.to_vec())
+            .ok_or_else(|| "wrong length".into())
+    }
+    fn retain(&mut self, keep: &[bool]) {
+        sph_core::particles::retain_by(&mut self.0, keep);
+    }
+    fn update(&mut self, ctx: &SwitchContext<'_, 2>, active: &[u32], _dt: &[f64]) -> Vec<f64> {
+        let p = ctx.particles;
+        active
+            .iter()
+            .map(|&i| {
+                let i = i as usize;
+                let x = divergence(&p.velocity_gradient[i]).abs() * p.smoothing_length[i]
+                    / p.sound_speed[i];
+                self.0[i] = 0.5 * self.0[i] + 0.5 / (1.0 + x);
+                self.0[i]
+            })
+            .collect()
+    }
+}
+
+/// A noisy 2D annulus (0.6 to 1.6) about a unit mass with pressure and AV, block steps, and
+/// an accretion radius that takes the particles pushed inwards.
+fn disc() -> (Particles<2>, SimulationConfig, Vec<PointMass>) {
+    let mut rng = common::Rng(2024);
+    let (mut pos, mut vel) = (Vec::new(), Vec::new());
+    for _ in 0..800 {
+        let r = 0.6 + rng.uniform();
+        let phi = 2.0 * PI * rng.uniform();
+        let v = (1.0 / r).sqrt() * (1.0 + 0.02 * (rng.uniform() - 0.5));
+        pos.push(Vector::<2>::new(r * phi.cos(), r * phi.sin()));
+        vel.push(Vector::<2>::new(-v * phi.sin(), v * phi.cos()));
+    }
+    let n = pos.len();
+    let p = Particles::new(pos, vel, vec![1e-6; n], 0.05).unwrap();
+    let cfg = SimulationConfig {
+        neighbours: 20.0,
+        pressure: true,
+        sound_speed: SoundSpeed::Uniform { sound_speed: 0.05 },
+        alpha: 1.0,
+        beta: 2.0,
+        dt_max: 0.25,
+        max_levels: 10,
+        stepping: TimeStepping::Block,
+        ..Default::default()
+    };
+    (
+        p,
+        cfg,
+        vec![PointMass::star(1.0).with_accretion_radius(0.65)],
+    )
+}
+
+fn assert_same(a: &Simulation<2>, b: &Simulation<2>) {
+    let (p, q) = (&a.particles, &b.particles);
+    assert_eq!(a.time().to_bits(), b.time().to_bits());
+    assert_eq!(p.id, q.id);
+    assert_eq!(p.position, q.position);
+    assert_eq!(p.velocity, q.velocity);
+    assert_eq!(p.smoothing_length, q.smoothing_length);
+    assert_eq!(p.density, q.density);
+    assert_eq!(p.av_multiplier, q.av_multiplier);
+    assert_eq!(p.acceleration, q.acceleration);
+    assert_eq!(a.levels(), b.levels());
+    let (s, t) = (a.stats(), b.stats());
+    assert_eq!(
+        (s.substeps, s.particle_updates, s.interactions),
+        (t.substeps, t.particle_updates, t.interactions)
+    );
+    assert_eq!(s.av_dissipated.to_bits(), t.av_dissipated.to_bits());
+    assert_eq!(a.accreted(), b.accreted());
+}
+
+#[test]
+fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
+    let (p, cfg, masses) = disc();
+    let mut whole = Simulation::new(
+        p.clone(),
+        masses.clone(),
+        cfg.clone(),
+        Box::new(Memory::default()),
+    )
+    .unwrap();
+    for _ in 0..8 {
+        whole.advance_block().unwrap();
+    }
+    let mut first =
+        Simulation::new(p, masses.clone(), cfg.clone(), Box::new(Memory::default())).unwrap();
+    for _ in 0..4 {
+        first.advance_block().unwrap();
+    }
+    let dir = std::env::temp_dir().join(format!("sph-av-ckpt-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.ckpt");
+    first.write_checkpoint(&path, "disc v1").unwrap();
+    assert!(
+        !path.with_extension("tmp").exists(),
+        "the temporary file is renamed"
+    );
+    let mut resumed = Simulation::resume(
+        &path,
+        "disc v1",
+        masses.clone(),
+        cfg.clone(),
+        Box::new(Memory::default()),
+    )
+    .unwrap();
+    assert_same(&first, &resumed);
+    for _ in 0..4 {
+        resumed.advance_block().unwrap();
+    }
+    assert!(
+        whole.accreted()[0].particles > 0,
+        "the test should exercise accretion"
+    );
+    assert!(
+        whole.stats().substeps > 8 * 2,
+        "and block steps below dt_max"
+    );
+    assert_same(&whole, &resumed);
+
+    // Another experiment's checkpoint, or a damaged file, is refused with a reason.
+    let other = Simulation::resume(
+        &path,
+        "disc v2",
+        masses.clone(),
+        cfg.clone(),
+        Box::new(Memory::default()),
+    );
+    assert!(matches!(other, Err(CheckpointError::Mismatch { .. })));
+    let bytes = std::fs::read(&path).unwrap();
+    std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
+    let cut = Simulation::resume(&path, "disc v1", masses, cfg, Box::new(Memory::default()));
+    assert!(
+        matches!(cut, Err(CheckpointError::Format { .. })),
+        "{:?}",
+        cut.err()
+    );
+}
