@@ -2,7 +2,7 @@
 //!
 //! - `cargo xtask list`: every experiment file with its one-line description;
 //! - `cargo xtask repro NAME...|all [--scale ci|paper] [--threads N] [--seed S] [--out DIR]
-//!   [--case LABEL]...`;
+//!   [--case LABEL]... [--resume]`;
 //! - `cargo xtask bench [--threads N]`: engine throughput.
 
 mod bench;
@@ -48,6 +48,9 @@ enum Command {
         /// Run only the case with this label (repeat for several; ring experiments).
         #[arg(long = "case")]
         cases: Vec<String>,
+        /// Continue from the last checkpoints (experiments that write them, e.g. fig5).
+        #[arg(long)]
+        resume: bool,
     },
     /// Measure particle updates and neighbour interactions per second.
     Bench {
@@ -85,6 +88,7 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
         "switch_map" => repro::switch_map::repro(file, root, opts)?,
         "alignments" => repro::alignments::repro(file, root, opts)?,
         "b_periodicity" => repro::periodicity::repro(file, root, opts)?.0,
+        "planet_disc" => repro::planet_disc::repro(file, root, opts)?.0,
         "alignment_map" => repro::alignments::repro_map(file, root, opts)?,
         other => bail!(
             "{}: experiment kind `{other}` has no runner yet",
@@ -112,7 +116,14 @@ fn main() -> anyhow::Result<()> {
             seed,
             out,
             cases,
+            resume,
         } => {
+            // Ctrl-C: long runs stop at the next block with a checkpoint written.
+            ctrlc::set_handler(|| {
+                eprintln!("\nstopping at the next block (a checkpoint is written)...");
+                repro::runner::request_stop();
+            })
+            .context("installing the Ctrl-C handler")?;
             let opts = RunOptions {
                 scale,
                 threads,
@@ -121,6 +132,7 @@ fn main() -> anyhow::Result<()> {
                 progress: true,
                 cases: (!cases.is_empty()).then_some(cases),
                 cache: Default::default(),
+                resume,
             };
             let files = if names.iter().any(|n| n == "all") {
                 experiment_files(&root)?

@@ -5,10 +5,12 @@
 //! - [`ring`]: the ring-spreading measures (Σ_max, δΣ, its least-squares trend, the radial
 //!   variance and the effective viscosity it implies);
 //! - [`alignment`]: prograde and retrograde linear alignments of close neighbours (δA±);
+//! - [`map`]: SPH interpolation of Σ onto a grid or points;
 //! - [`periodogram`]: the dominant period of an unevenly sampled series (Lomb-Scargle);
 //! - [`stats`]: summary statistics of a per-particle quantity (switch values).
 
 pub mod alignment;
+pub mod map;
 pub mod periodogram;
 pub mod profile;
 pub mod ring;

@@ -70,3 +70,41 @@ fn summary_statistics() {
     assert!((s.fraction_above_low - 0.6).abs() < 1e-12);
     assert!((s.fraction_above_high - 0.4).abs() < 1e-12);
 }
+
+/// SPH interpolation reproduces a uniform surface density inside a lattice (away from its
+/// edges) to the kernel's summation error, well under 1 % for ~50 neighbours.
+#[test]
+fn interpolated_surface_density_of_a_uniform_lattice() {
+    use diagnostics::map::{Grid, surface_density_grid};
+    let (n, side) = (80usize, 4.0);
+    let dx = side / n as f64;
+    let mut pos = Vec::new();
+    for i in 0..n {
+        for j in 0..n {
+            pos.push(Vector::<2>::new(
+                (i as f64 + 0.5) * dx,
+                (j as f64 + 0.5) * dx,
+            ));
+        }
+    }
+    let sigma = 3.0;
+    let m = vec![sigma * dx * dx; pos.len()];
+    // 50 neighbours in π (2h)²: h = sqrt(50/π) dx / 2.
+    let h = vec![(50.0 / PI).sqrt() * dx / 2.0; pos.len()];
+    let g = surface_density_grid(
+        sph_core::Kernel::CubicSpline,
+        &pos,
+        &m,
+        &h,
+        Grid {
+            x: [1.0, 3.0],
+            y: [1.0, 3.0],
+            nx: 10,
+            ny: 10,
+            value: Vec::new(),
+        },
+    );
+    for v in &g.value {
+        assert!((v / sigma - 1.0).abs() < 0.01, "Σ = {v}");
+    }
+}

@@ -12,6 +12,7 @@ pub mod config;
 pub mod ic;
 pub mod paper;
 pub mod periodicity;
+pub mod planet_disc;
 pub mod plots;
 pub mod report;
 pub mod ring_spreading;

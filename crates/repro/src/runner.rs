@@ -20,6 +20,8 @@ pub struct RunOptions {
     pub cases: Option<Vec<String>>,
     /// Runs already made in this process (shared by `repro all`).
     pub cache: crate::ring_spreading::RunCache,
+    /// Continue long runs from their last checkpoint (kinds that write checkpoints).
+    pub resume: bool,
 }
 
 impl Default for RunOptions {
@@ -32,8 +34,22 @@ impl Default for RunOptions {
             progress: true,
             cases: None,
             cache: Default::default(),
+            resume: false,
         }
     }
+}
+
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Asks running experiments to stop at their next block boundary (from a Ctrl-C handler);
+/// kinds with checkpoints write one first.
+pub fn request_stop() {
+    STOP.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+/// True once [`request_stop`] was called.
+pub fn stop_requested() -> bool {
+    STOP.load(std::sync::atomic::Ordering::SeqCst)
 }
 
 /// Keeps the cases whose labels `only` lists (all when `None`). When several experiments are

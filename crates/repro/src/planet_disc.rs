@@ -1,0 +1,977 @@
+//! A planet in the disc (Sect. 7, Fig. 5), kind `planet_disc`.
+//!
+//! An isothermal power-law disc around a fixed star, with a planet on a prescribed circular
+//! orbit (Plummer-softened, accreting gas within a fraction of its Hill radius), evolved with
+//! pressure and AV under each case's switch. Long runs write a checkpoint at a fixed cadence
+//! and can be resumed bit-identically (`--resume`); Ctrl-C stops at the next block with a
+//! checkpoint written. Particle snapshots go to Parquet (not committed). At the end: Σ maps,
+//! Σ(R) profiles and the numbers of the gap, the wakes, the AV multiplier and accretion.
+
+use crate::config::{ConfigError, DiscSetup, Meta, Numerics, Scale};
+use crate::runner::{self, Progress, RunOptions};
+use anyhow::Context;
+use diagnostics::map::{Grid, interpolate_points, surface_density_grid};
+use diagnostics::profile::{Profile, surface_density};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use polars::prelude::*;
+use serde::{Deserialize, Serialize};
+use sph_core::eos::SoundSpeed;
+use sph_core::gravity::{Motion, PointMass};
+use sph_core::{Particles, Simulation, SimulationConfig, Vector, units};
+use std::path::{Path, PathBuf};
+use switches::SwitchConfig;
+
+/// `[planet]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Planet {
+    /// Jupiter masses.
+    pub mass_jupiter: f64,
+    /// Orbital radius (au).
+    pub orbit_radius: f64,
+    /// Plummer softening in Hill radii R_H = a (M_p / 3 M_*)^(1/3).
+    pub softening_hill: f64,
+    /// Gas within this many Hill radii of the planet is accreted.
+    pub accretion_hill: f64,
+}
+
+/// `[physics]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanetPhysics {
+    pub temperature: f64,
+    pub mean_molecular_weight: f64,
+    pub beta: f64,
+    pub duration_years: f64,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanetOutput {
+    pub checkpoint_interval_years: f64,
+    pub snapshot_interval_years: f64,
+    /// Cells per side of the Σ map over [−extent, extent]².
+    pub map_cells: usize,
+    pub map_extent: f64,
+    /// Radial bins of Σ(R).
+    pub profile_bins: usize,
+    /// Radii (au) along which the wake contrast max Σ(φ)/mean Σ(φ) is measured.
+    pub wake_radii: Vec<f64>,
+}
+
+/// One `[[case]]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanetCase {
+    pub label: String,
+    pub alpha: f64,
+    pub switch: SwitchConfig,
+    #[serde(default)]
+    pub ours: bool,
+}
+
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanetCi {
+    pub particles: Option<usize>,
+    pub duration_years: Option<f64>,
+}
+
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanetScales {
+    pub ci: PlanetCi,
+}
+
+/// An experiment of kind `planet_disc`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PlanetExperiment {
+    pub experiment: Meta,
+    pub disc: DiscSetup,
+    pub planet: Planet,
+    pub physics: PlanetPhysics,
+    pub numerics: Numerics,
+    pub output: PlanetOutput,
+    #[serde(rename = "case")]
+    pub cases: Vec<PlanetCase>,
+    #[serde(default)]
+    pub scale: PlanetScales,
+}
+
+impl PlanetExperiment {
+    /// Parses and validates the file's text.
+    pub fn parse(text: &str, file: &Path) -> Result<Self, ConfigError> {
+        let exp: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
+            file: file.to_owned(),
+            message: e.to_string(),
+        })?;
+        let bad = |key: &str, value: String, allowed: &str| ConfigError::Invalid {
+            file: file.to_owned(),
+            key: key.to_owned(),
+            value,
+            allowed: allowed.to_owned(),
+        };
+        exp.disc.validate(&bad)?;
+        let p = &exp.planet;
+        if !(p.mass_jupiter > 0.0 && p.mass_jupiter < 100.0) {
+            return Err(bad(
+                "planet.mass_jupiter",
+                p.mass_jupiter.to_string(),
+                "(0, 100)",
+            ));
+        }
+        if !(p.orbit_radius > exp.disc.accretion_radius && p.orbit_radius.is_finite()) {
+            return Err(bad(
+                "planet.orbit_radius",
+                p.orbit_radius.to_string(),
+                "(disc.accretion_radius, ∞) au",
+            ));
+        }
+        if !(p.softening_hill >= 0.0 && p.softening_hill <= 2.0) {
+            return Err(bad(
+                "planet.softening_hill",
+                p.softening_hill.to_string(),
+                "[0, 2]",
+            ));
+        }
+        if !(p.accretion_hill >= 0.0 && p.accretion_hill <= 1.0) {
+            return Err(bad(
+                "planet.accretion_hill",
+                p.accretion_hill.to_string(),
+                "[0, 1]",
+            ));
+        }
+        let o = &exp.output;
+        let dt = exp.numerics.sample_interval_years;
+        for (key, v) in [
+            (
+                "output.checkpoint_interval_years",
+                o.checkpoint_interval_years,
+            ),
+            ("output.snapshot_interval_years", o.snapshot_interval_years),
+        ] {
+            let k = v / dt;
+            if !(k >= 1.0 && (k - k.round()).abs() < 1e-9) {
+                return Err(bad(
+                    key,
+                    v.to_string(),
+                    "a positive multiple of numerics.sample_interval_years",
+                ));
+            }
+        }
+        if !(16..=4096).contains(&o.map_cells) {
+            return Err(bad(
+                "output.map_cells",
+                o.map_cells.to_string(),
+                "[16, 4096]",
+            ));
+        }
+        if exp.cases.is_empty() {
+            return Err(bad("case", "[]".into(), "at least one [[case]]"));
+        }
+        for (k, c) in exp.cases.iter().enumerate() {
+            if !(0.0..=10.0).contains(&c.alpha) {
+                return Err(bad(
+                    &format!("case[{k}].alpha"),
+                    c.alpha.to_string(),
+                    "[0, 10]",
+                ));
+            }
+            c.switch.validate().map_err(|e| ConfigError::Parse {
+                file: file.to_owned(),
+                message: format!("case[{k}].switch: {e}"),
+            })?;
+        }
+        Ok(exp)
+    }
+
+    /// The experiment at a scale.
+    pub fn at_scale(&self, scale: Scale) -> Self {
+        let mut e = self.clone();
+        if scale == Scale::Ci {
+            e.disc.particles = self.scale.ci.particles.unwrap_or(e.disc.particles);
+            e.physics.duration_years = self
+                .scale
+                .ci
+                .duration_years
+                .unwrap_or(e.physics.duration_years);
+        }
+        e
+    }
+
+    /// Planet mass (M_sun) and Hill radius (au).
+    pub fn planet_mass_and_hill_radius(&self) -> (f64, f64) {
+        let m = self.planet.mass_jupiter * units::MJUP_MSUN;
+        let hill = self.planet.orbit_radius * (m / (3.0 * self.disc.star_mass)).cbrt();
+        (m, hill)
+    }
+
+    /// The star (fixed; the indirect term of the planet's pull on it is neglected) and the
+    /// planet on its circular orbit, Ω = sqrt(G (M_* + M_p)/a³), starting on the +x axis.
+    pub fn point_masses(&self) -> Vec<PointMass> {
+        let (m, hill) = self.planet_mass_and_hill_radius();
+        let a = self.planet.orbit_radius;
+        let omega = (units::G * (self.disc.star_mass + m) / a.powi(3)).sqrt();
+        vec![
+            PointMass::star(self.disc.star_mass).with_accretion_radius(self.disc.accretion_radius),
+            PointMass {
+                mass: m,
+                softening: self.planet.softening_hill * hill,
+                motion: Motion::Circular {
+                    radius: a,
+                    angular_velocity: omega,
+                    phase: 0.0,
+                },
+                accretion_radius: self.planet.accretion_hill * hill,
+            },
+        ]
+    }
+
+    fn engine_config(&self, case: &PlanetCase) -> SimulationConfig {
+        let (p, n) = (&self.physics, &self.numerics);
+        SimulationConfig {
+            kernel: n.kernel,
+            neighbours: n.neighbours,
+            pressure: true,
+            sound_speed: SoundSpeed::Uniform {
+                sound_speed: units::isothermal_sound_speed(p.temperature, p.mean_molecular_weight),
+            },
+            alpha: case.alpha,
+            beta: p.beta,
+            av_only_where_converging: false,
+            courant: n.courant,
+            acceleration_factor: n.acceleration_factor,
+            orbit_fraction: n.orbit_fraction,
+            dt_max: units::years_to_code(n.sample_interval_years),
+            max_levels: n.max_levels,
+            stepping: n.stepping,
+            h_tolerance: n.h_tolerance,
+        }
+    }
+}
+
+/// What one case measured.
+#[derive(Debug, Clone)]
+pub struct PlanetCaseResult {
+    pub label: String,
+    pub switch: String,
+    pub ours: bool,
+    pub final_position: Vec<Vector<2>>,
+    pub final_velocity: Vec<Vector<2>>,
+    pub final_smoothing_length: Vec<f64>,
+    pub final_mass: Vec<f64>,
+    pub final_multiplier: Vec<f64>,
+    pub planet_position: Vector<2>,
+    pub profile_start: Profile,
+    pub profile_end: Profile,
+    pub accreted_planet: f64,
+    pub accreted_star: f64,
+    pub accreted_particles: usize,
+    /// Wall time of this process's part of the run (a resumed run counts from the resume).
+    pub wall_seconds: f64,
+    pub particle_updates: u64,
+    pub substeps: u64,
+    pub mean_active_fraction: f64,
+    pub resumed_from_years: Option<f64>,
+    /// Wall time per engine phase in this process (drift+predict, tree, density,
+    /// neighbour lists, gradients, switch, forces), seconds.
+    pub phase_seconds: [f64; 7],
+}
+
+/// Why a case stopped before its end.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "case `{label}` stopped at t = {years} yr; checkpoint written to {checkpoint}; continue with --resume"
+)]
+pub struct Interrupted {
+    pub label: String,
+    pub years: f64,
+    pub checkpoint: String,
+}
+
+fn slug(label: &str) -> String {
+    label
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect()
+}
+
+/// Writes a particle snapshot with the column names SPH tools expect.
+fn write_snapshot(sim: &Simulation<2>, path: &Path) -> anyhow::Result<()> {
+    let p = &sim.particles;
+    let col = |name: &str, f: &dyn Fn(usize) -> f64| {
+        Column::new(name.into(), (0..p.len()).map(f).collect::<Vec<f64>>())
+    };
+    let mut frame = DataFrame::new_infer_height(vec![
+        Column::new("id".into(), p.id.clone()),
+        col("x", &|i| p.position[i][0]),
+        col("y", &|i| p.position[i][1]),
+        col("vx", &|i| p.velocity[i][0]),
+        col("vy", &|i| p.velocity[i][1]),
+        col("h", &|i| p.smoothing_length[i]),
+        col("rho", &|i| p.density[i]),
+        col("m", &|i| p.mass[i]),
+        col("av_multiplier", &|i| p.av_multiplier[i]),
+    ])?;
+    let tmp = path.with_extension("tmp");
+    ParquetWriter::new(std::fs::File::create(&tmp)?).finish(&mut frame)?;
+    std::fs::rename(&tmp, path)?;
+    Ok(())
+}
+
+/// Runs (or resumes) one case. `stop_after_blocks` interrupts the run after that many blocks
+/// of this call, as Ctrl-C would (for tests).
+pub fn run_case(
+    exp: &PlanetExperiment,
+    case: &PlanetCase,
+    seed: u64,
+    out: &Path,
+    resume: bool,
+    stop_after_blocks: Option<usize>,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<PlanetCaseResult> {
+    let fingerprint = format!("{:?}|{:?}|{seed}", exp, case);
+    let ckpt_dir = out.join("checkpoints");
+    let snap_dir = out.join("snapshots");
+    std::fs::create_dir_all(&ckpt_dir)?;
+    std::fs::create_dir_all(&snap_dir)?;
+    let ckpt = ckpt_dir.join(format!("{}.ckpt", slug(&case.label)));
+    let (pos, vel, mass) = crate::ic::power_law_disc(&exp.disc, seed);
+    let profile_of = |x: &[Vector<2>], m: &[f64]| {
+        let pad = 0.2 * (exp.disc.outer_radius - exp.disc.inner_radius);
+        surface_density(
+            x,
+            m,
+            (exp.disc.inner_radius - pad).max(0.0),
+            exp.disc.outer_radius + pad,
+            exp.output.profile_bins,
+        )
+    };
+    let profile_start = profile_of(&pos, &mass);
+    let cfg = exp.engine_config(case);
+    let switch = case.switch.build::<2>(case.alpha)?;
+    let masses = exp.point_masses();
+    let (mut sim, resumed_from_years) = if resume && ckpt.exists() {
+        let sim = Simulation::resume(&ckpt, &fingerprint, masses, cfg, switch)?;
+        let t = units::code_to_years(sim.time());
+        (sim, Some(t))
+    } else {
+        let h0 = crate::ic::disc_initial_h(&exp.disc, exp.numerics.neighbours);
+        (
+            Simulation::new(Particles::new(pos, vel, mass, h0)?, masses, cfg, switch)?,
+            None,
+        )
+    };
+    let dt = exp.numerics.sample_interval_years;
+    let blocks = (exp.physics.duration_years / dt).round() as usize;
+    let done = (units::code_to_years(sim.time()) / dt).round() as usize;
+    let every = |years: f64| ((years / dt).round() as usize).max(1);
+    let (ck_every, snap_every) = (
+        every(exp.output.checkpoint_interval_years),
+        every(exp.output.snapshot_interval_years),
+    );
+    let start = std::time::Instant::now();
+    let (updates0, substeps0) = (sim.stats().particle_updates, sim.stats().substeps);
+    let mut active_fraction_sum = 0.0;
+    let mut this_call = 0usize;
+    bar.set_position((done as f64 * dt) as u64);
+    for b in done + 1..=blocks {
+        let before = sim.stats();
+        let n = sim.particles.len() as f64;
+        sim.advance_block()
+            .map_err(|e| anyhow::anyhow!("case `{}`: {e}", case.label))?;
+        let s = sim.stats();
+        let sub = (s.substeps - before.substeps).max(1) as f64;
+        active_fraction_sum += (s.particle_updates - before.particle_updates) as f64 / (sub * n);
+        this_call += 1;
+        if b % snap_every == 0 || b == blocks {
+            write_snapshot(
+                &sim,
+                &snap_dir.join(format!(
+                    "{}_t{:06.1}yr.parquet",
+                    slug(&case.label),
+                    b as f64 * dt
+                )),
+            )?;
+        }
+        let stop = runner::stop_requested() || stop_after_blocks == Some(this_call);
+        if b % ck_every == 0 || b == blocks || stop {
+            sim.write_checkpoint(&ckpt, &fingerprint)?;
+        }
+        bar.set_position((b as f64 * dt) as u64);
+        if stop && b < blocks {
+            return Err(Interrupted {
+                label: case.label.clone(),
+                years: b as f64 * dt,
+                checkpoint: ckpt.display().to_string(),
+            }
+            .into());
+        }
+    }
+    bar.finish();
+    let t = sim.time();
+    let planet_position = sim.point_masses[1].position::<2>(t);
+    let p = &sim.particles;
+    let acc = sim.accreted();
+    Ok(PlanetCaseResult {
+        label: case.label.clone(),
+        switch: case.switch.label().to_owned(),
+        ours: case.ours,
+        profile_start,
+        profile_end: profile_of(&p.position, &p.mass),
+        final_position: p.position.clone(),
+        final_velocity: p.velocity.clone(),
+        final_smoothing_length: p.smoothing_length.clone(),
+        final_mass: p.mass.clone(),
+        final_multiplier: p.av_multiplier.clone(),
+        planet_position,
+        accreted_star: acc[0].mass,
+        accreted_planet: acc[1].mass,
+        accreted_particles: acc[0].particles + acc[1].particles,
+        wall_seconds: start.elapsed().as_secs_f64(),
+        particle_updates: sim.stats().particle_updates - updates0,
+        substeps: sim.stats().substeps - substeps0,
+        mean_active_fraction: active_fraction_sum / this_call.max(1) as f64,
+        resumed_from_years,
+        phase_seconds: {
+            let p = sim.stats().phase_seconds;
+            [
+                p.drift_and_predict,
+                p.tree,
+                p.density,
+                p.neighbour_lists,
+                p.gradients,
+                p.switch,
+                p.forces,
+            ]
+        },
+    })
+}
+
+/// The numbers of one case (see the module documentation).
+#[derive(Debug, Clone)]
+pub struct PlanetNumbers {
+    /// Σ(R_p)/Σ₀(R_p), azimuthally averaged in the bin holding the planet's radius.
+    pub gap_depth: f64,
+    /// Radial extent (au) around R_p of the contiguous bins with Σ/Σ₀ < 1/2 (0 if none).
+    pub gap_width: f64,
+    /// max_φ Σ / mean_φ Σ along each wake radius.
+    pub wake_contrast: Vec<f64>,
+    /// Mean AV multiplier away from the planet and in its wake (see [`numbers`]).
+    pub multiplier_away: f64,
+    pub multiplier_wake: f64,
+}
+
+/// Gap, wakes and AV multiplier of a case. "Away": particles more than 3 au from the planet
+/// and more than 2 au from its orbit in radius; "wake": particles within 3 au of the planet
+/// but outside 2 R_H.
+pub fn numbers(exp: &PlanetExperiment, r: &PlanetCaseResult) -> PlanetNumbers {
+    let (_, hill) = exp.planet_mass_and_hill_radius();
+    let a = exp.planet.orbit_radius;
+    let ratio: Vec<f64> = r
+        .profile_end
+        .sigma
+        .iter()
+        .zip(&r.profile_start.sigma)
+        .map(|(&s, &s0)| if s0 > 0.0 { s / s0 } else { f64::NAN })
+        .collect();
+    let k_p = r
+        .profile_end
+        .edges
+        .windows(2)
+        .position(|w| w[0] <= a && a < w[1])
+        .unwrap_or(0);
+    let gap_depth = ratio[k_p];
+    let (mut lo, mut hi) = (k_p, k_p);
+    let gap_width = if ratio[k_p] < 0.5 {
+        while lo > 0 && ratio[lo - 1] < 0.5 {
+            lo -= 1;
+        }
+        while hi + 1 < ratio.len() && ratio[hi + 1] < 0.5 {
+            hi += 1;
+        }
+        r.profile_end.edges[hi + 1] - r.profile_end.edges[lo]
+    } else {
+        0.0
+    };
+    let phi_samples = 720;
+    let wake_contrast = exp
+        .output
+        .wake_radii
+        .iter()
+        .map(|&radius| {
+            let pts: Vec<(f64, f64)> = (0..phi_samples)
+                .map(|k| {
+                    let phi = 2.0 * std::f64::consts::PI * k as f64 / phi_samples as f64;
+                    (radius * phi.cos(), radius * phi.sin())
+                })
+                .collect();
+            let s = interpolate_points(
+                exp.numerics.kernel,
+                &r.final_position,
+                &r.final_mass,
+                &r.final_smoothing_length,
+                &pts,
+            );
+            let mean = s.iter().sum::<f64>() / s.len() as f64;
+            s.iter().copied().fold(0.0, f64::max) / mean
+        })
+        .collect();
+    let (mut away, mut n_away, mut wake, mut n_wake) = (0.0, 0usize, 0.0, 0usize);
+    for (x, &f) in r.final_position.iter().zip(&r.final_multiplier) {
+        let d = (x - r.planet_position).norm();
+        if d > 3.0 && (x.norm() - a).abs() > 2.0 {
+            away += f;
+            n_away += 1;
+        } else if d <= 3.0 && d > 2.0 * hill {
+            wake += f;
+            n_wake += 1;
+        }
+    }
+    PlanetNumbers {
+        gap_depth,
+        gap_width,
+        wake_contrast,
+        multiplier_away: away / n_away.max(1) as f64,
+        multiplier_wake: wake / n_wake.max(1) as f64,
+    }
+}
+
+type DrawResult = Result<(), Box<dyn std::error::Error>>;
+
+/// The grid averaged over blocks of `k` × `k` cells (edge blocks over what they hold).
+fn coarsen(g: &Grid, k: usize) -> Grid {
+    if k <= 1 {
+        return g.clone();
+    }
+    let (nx, ny) = (g.nx.div_ceil(k), g.ny.div_ceil(k));
+    let mut value = vec![0.0; nx * ny];
+    let mut count = vec![0usize; nx * ny];
+    for iy in 0..g.ny {
+        for ix in 0..g.nx {
+            let c = (iy / k) * nx + ix / k;
+            value[c] += g.value[iy * g.nx + ix];
+            count[c] += 1;
+        }
+    }
+    value
+        .iter_mut()
+        .zip(&count)
+        .for_each(|(v, &c)| *v /= c.max(1) as f64);
+    Grid {
+        x: g.x,
+        y: g.y,
+        nx,
+        ny,
+        value,
+    }
+}
+
+/// A colour for log10 Σ between `lo` and `hi` (dark blue → yellow).
+fn colour(v: f64, lo: f64, hi: f64) -> RGBColor {
+    let t = ((v - lo) / (hi - lo)).clamp(0.0, 1.0);
+    let stops = [
+        (0.0, (13.0, 8.0, 135.0)),
+        (0.25, (126.0, 3.0, 168.0)),
+        (0.5, (204.0, 71.0, 120.0)),
+        (0.75, (248.0, 149.0, 64.0)),
+        (1.0, (240.0, 249.0, 33.0)),
+    ];
+    let k = stops
+        .iter()
+        .rposition(|s| s.0 <= t)
+        .unwrap_or(0)
+        .min(stops.len() - 2);
+    let (t0, c0) = stops[k];
+    let (t1, c1) = stops[k + 1];
+    let u = (t - t0) / (t1 - t0);
+    let mix = |a: f64, b: f64| (a + u * (b - a)).round() as u8;
+    RGBColor(mix(c0.0, c1.0), mix(c0.1, c1.1), mix(c0.2, c1.2))
+}
+
+fn maps_on<DB: DrawingBackend>(
+    area: DrawingArea<DB, Shift>,
+    maps: &[(String, Grid, Vector<2>)],
+    range: (f64, f64),
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let (panels, bar) = area.split_horizontally(area.dim_in_pixel().0 as i32 - 130);
+    for (panel, (title, grid, planet)) in panels.split_evenly((1, maps.len())).iter().zip(maps) {
+        let mut chart = ChartBuilder::on(panel)
+            .caption(title, ("sans-serif", 18))
+            .margin(8)
+            .x_label_area_size(35)
+            .y_label_area_size(45)
+            .build_cartesian_2d(grid.x[0]..grid.x[1], grid.y[0]..grid.y[1])?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("x (au)")
+            .y_desc("y (au)")
+            .label_style(("sans-serif", 12))
+            .draw()?;
+        let (dx, dy) = (
+            (grid.x[1] - grid.x[0]) / grid.nx as f64,
+            (grid.y[1] - grid.y[0]) / grid.ny as f64,
+        );
+        chart.draw_series((0..grid.ny).flat_map(|iy| {
+            (0..grid.nx).map(move |ix| {
+                let v = grid.value[iy * grid.nx + ix];
+                let l = if v > 0.0 { v.log10() } else { range.0 };
+                let (x0, y0) = (grid.x[0] + ix as f64 * dx, grid.y[0] + iy as f64 * dy);
+                Rectangle::new(
+                    [(x0, y0), (x0 + dx, y0 + dy)],
+                    colour(l, range.0, range.1).filled(),
+                )
+            })
+        }))?;
+        chart.draw_series(std::iter::once(Circle::new(
+            (planet[0], planet[1]),
+            6,
+            WHITE.stroke_width(2),
+        )))?;
+        chart.draw_series(std::iter::once(Cross::new(
+            (0.0, 0.0),
+            5,
+            WHITE.stroke_width(2),
+        )))?;
+    }
+    // Colour bar: log10 Σ in M_sun/au².
+    let mut cb = ChartBuilder::on(&bar)
+        .margin(10)
+        .margin_top(40)
+        .y_label_area_size(60)
+        .caption("log Σ", ("sans-serif", 14))
+        .build_cartesian_2d(0.0..1.0, range.0..range.1)?;
+    cb.configure_mesh()
+        .disable_mesh()
+        .disable_x_axis()
+        .y_label_formatter(&|v| format!("{v:.1}"))
+        .label_style(("sans-serif", 12))
+        .draw()?;
+    let steps = 100;
+    cb.draw_series((0..steps).map(|k| {
+        let a = range.0 + (range.1 - range.0) * k as f64 / steps as f64;
+        let b = range.0 + (range.1 - range.0) * (k + 1) as f64 / steps as f64;
+        Rectangle::new(
+            [(0.0, a), (1.0, b)],
+            colour(0.5 * (a + b), range.0, range.1).filled(),
+        )
+    }))?;
+    area.present()?;
+    Ok(())
+}
+
+fn profiles_on<DB: DrawingBackend>(
+    area: DrawingArea<DB, Shift>,
+    results: &[PlanetCaseResult],
+    a: f64,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE)?;
+    let first = &results[0];
+    let (x0, x1) = (
+        first.profile_start.edges[0],
+        *first.profile_start.edges.last().unwrap_or(&1.0),
+    );
+    let y_max = results
+        .iter()
+        .flat_map(|r| r.profile_end.sigma.iter().chain(&r.profile_start.sigma))
+        .fold(0.0_f64, |m, &v| m.max(v));
+    let mut chart = ChartBuilder::on(&area)
+        .caption("Azimuthally averaged surface density", ("sans-serif", 22))
+        .margin(15)
+        .x_label_area_size(45)
+        .y_label_area_size(80)
+        .build_cartesian_2d(x0..x1, 0.0..y_max * 1.05)?;
+    chart
+        .configure_mesh()
+        .x_desc("R (au)")
+        .y_desc("Σ (M_sun/au²)")
+        .label_style(("sans-serif", 14))
+        .draw()?;
+    let line = |p: &Profile| -> Vec<(f64, f64)> {
+        p.centres()
+            .into_iter()
+            .zip(p.sigma.iter().copied())
+            .collect()
+    };
+    chart
+        .draw_series(DashedLineSeries::new(
+            line(&first.profile_start),
+            6,
+            4,
+            BLACK.stroke_width(1),
+        ))?
+        .label("initial")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
+    let colours = [
+        RGBColor(31, 119, 180),
+        RGBColor(214, 39, 40),
+        RGBColor(44, 160, 44),
+        RGBColor(148, 103, 189),
+    ];
+    for (k, r) in results.iter().enumerate() {
+        let c = colours[k % colours.len()];
+        chart
+            .draw_series(LineSeries::new(line(&r.profile_end), c.stroke_width(2)))?
+            .label(r.label.clone())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
+    }
+    chart.draw_series(std::iter::once(PathElement::new(
+        vec![(a, 0.0), (a, y_max)],
+        BLACK.mix(0.4).stroke_width(1),
+    )))?;
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 14))
+        .position(SeriesLabelPosition::UpperRight)
+        .draw()?;
+    area.present()?;
+    Ok(())
+}
+
+/// The markdown table of the run.
+pub fn markdown(
+    exp: &PlanetExperiment,
+    results: &[PlanetCaseResult],
+    nums: &[PlanetNumbers],
+    scale: Scale,
+) -> String {
+    let (m, hill) = exp.planet_mass_and_hill_radius();
+    let mut s = format!(
+        "# Figure 5: a {} M_J planet at {} au ({} particles, {} yr, scale `{}`)\n\n\
+         Hill radius {:.3} au; softening {} R_H, accretion radius {} R_H; planet mass {:.3e} M_sun.\n\n",
+        exp.planet.mass_jupiter,
+        exp.planet.orbit_radius,
+        exp.disc.particles,
+        exp.physics.duration_years,
+        match scale {
+            Scale::Ci => "ci",
+            Scale::Paper => "paper",
+        },
+        hill,
+        exp.planet.softening_hill,
+        exp.planet.accretion_hill,
+        m
+    );
+    s.push_str("| case | gap depth Σ/Σ₀ at R_p | gap width (au, Σ/Σ₀ < 1/2) |");
+    for r in &exp.output.wake_radii {
+        s.push_str(&format!(" wake max/mean at {r} au |"));
+    }
+    s.push_str(" mean f away | mean f in wake | accreted by planet (M_sun) | by star | particles accreted | updates/s | mean active fraction | wall (s) |\n|---|---|---|");
+    for _ in &exp.output.wake_radii {
+        s.push_str("---|");
+    }
+    s.push_str("---|---|---|---|---|---|---|---|\n");
+    for (r, n) in results.iter().zip(nums) {
+        s.push_str(&format!(
+            "| {}{} | {:.3} | {:.2} |",
+            r.label,
+            if r.ours { " (ours)" } else { "" },
+            n.gap_depth,
+            n.gap_width
+        ));
+        for c in &n.wake_contrast {
+            s.push_str(&format!(" {c:.3} |"));
+        }
+        s.push_str(&format!(
+            " {:.3} | {:.3} | {:.3e} | {:.3e} | {} | {:.3e} | {:.3} | {:.0}{} |\n",
+            n.multiplier_away,
+            n.multiplier_wake,
+            r.accreted_planet,
+            r.accreted_star,
+            r.accreted_particles,
+            r.particle_updates as f64 / r.wall_seconds.max(1e-9),
+            r.mean_active_fraction,
+            r.wall_seconds,
+            r.resumed_from_years
+                .map(|t| format!(" (resumed at {t} yr)"))
+                .unwrap_or_default()
+        ));
+    }
+    s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average, Σ₀ the initial profile). Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake).\n");
+    s
+}
+
+/// Runs a `planet_disc` file: every case (resuming from checkpoints with `--resume`), then
+/// maps, profiles and the table.
+pub fn repro(
+    file: &Path,
+    root: &Path,
+    opts: &RunOptions,
+) -> anyhow::Result<(String, Vec<PlanetCaseResult>)> {
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
+    let mut exp = PlanetExperiment::parse(&text, file)?.at_scale(opts.scale);
+    if let Some(only) = &opts.cases {
+        exp.cases.retain(|c| only.contains(&c.label));
+        if exp.cases.is_empty() {
+            anyhow::bail!("{}: no case labelled {:?}", file.display(), only);
+        }
+    }
+    let seed = opts.seed.unwrap_or(exp.experiment.seed);
+    let out: PathBuf = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| root.join("results").join(&exp.experiment.name));
+    std::fs::create_dir_all(&out)?;
+    let progress = Progress::new(opts.progress);
+    let start = std::time::Instant::now();
+    let years = exp.physics.duration_years.round() as u64;
+    // Cases one after another (each parallel over particles): an interrupted run then has
+    // finished cases and at most one partial one.
+    let (results, threads) = runner::with_threads(opts.threads, || {
+        let r: anyhow::Result<Vec<_>> = exp
+            .cases
+            .iter()
+            .map(|c| {
+                run_case(
+                    &exp,
+                    c,
+                    seed,
+                    &out,
+                    opts.resume,
+                    None,
+                    &progress.bar(&c.label, years),
+                )
+            })
+            .collect();
+        (r, rayon::current_num_threads())
+    })?;
+    let results = results?;
+    let nums: Vec<PlanetNumbers> = results.iter().map(|r| numbers(&exp, r)).collect();
+    let e = exp.output.map_extent;
+    let cells = exp.output.map_cells;
+    let maps: Vec<(String, Grid, Vector<2>)> = results
+        .iter()
+        .map(|r| {
+            let grid = surface_density_grid(
+                exp.numerics.kernel,
+                &r.final_position,
+                &r.final_mass,
+                &r.final_smoothing_length,
+                Grid {
+                    x: [-e, e],
+                    y: [-e, e],
+                    nx: cells,
+                    ny: cells,
+                    value: Vec::new(),
+                },
+            );
+            (
+                format!("{}, t = {} yr", r.label, exp.physics.duration_years),
+                grid,
+                r.planet_position,
+            )
+        })
+        .collect();
+    let peak = maps
+        .iter()
+        .flat_map(|m| m.1.value.iter())
+        .fold(0.0_f64, |a, &b| a.max(b));
+    let range = (peak.log10() - 3.0, peak.log10());
+    crate::plots::register_font();
+    let stem = out.join(&exp.experiment.name);
+    let width = 130 + 520 * maps.len() as u32;
+    let (png, svg) = (stem.with_extension("png"), stem.with_extension("svg"));
+    maps_on(
+        BitMapBackend::new(&png, (width, 560)).into_drawing_area(),
+        &maps,
+        range,
+    )
+    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
+    // The SVG draws every cell as a rectangle: coarsened to at most 100 × 100 cells a
+    // panel to keep the file small (the PNG has the full grid).
+    let coarse: Vec<(String, Grid, Vector<2>)> = maps
+        .iter()
+        .map(|(t, g, p)| (t.clone(), coarsen(g, g.nx.div_ceil(100)), *p))
+        .collect();
+    maps_on(
+        SVGBackend::new(&svg, (width, 560)).into_drawing_area(),
+        &coarse,
+        range,
+    )
+    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
+    let a = exp.planet.orbit_radius;
+    let pstem = out.join("profiles");
+    let (png, svg) = (pstem.with_extension("png"), pstem.with_extension("svg"));
+    profiles_on(
+        BitMapBackend::new(&png, (1000, 600)).into_drawing_area(),
+        &results,
+        a,
+    )
+    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
+    profiles_on(
+        SVGBackend::new(&svg, (1000, 600)).into_drawing_area(),
+        &results,
+        a,
+    )
+    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
+    let md = markdown(&exp, &results, &nums, opts.scale);
+    std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
+    let mut frame = DataFrame::new_infer_height(vec![
+        Column::new(
+            "case".into(),
+            results.iter().map(|r| r.label.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "gap_depth".into(),
+            nums.iter().map(|n| n.gap_depth).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "gap_width_au".into(),
+            nums.iter().map(|n| n.gap_width).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "mean_multiplier_away".into(),
+            nums.iter().map(|n| n.multiplier_away).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "mean_multiplier_wake".into(),
+            nums.iter().map(|n| n.multiplier_wake).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "accreted_planet_msun".into(),
+            results
+                .iter()
+                .map(|r| r.accreted_planet)
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "accreted_star_msun".into(),
+            results.iter().map(|r| r.accreted_star).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "wall_time_s".into(),
+            results.iter().map(|r| r.wall_seconds).collect::<Vec<_>>(),
+        ),
+    ])?;
+    crate::report::write_frame(&mut frame, &out, &exp.experiment.name)?;
+    let record = toml::toml! {
+        experiment = (exp.experiment.name.clone())
+        seed = (seed as i64)
+        threads = (threads as i64)
+        git_commit = (runner::git_commit(root))
+        total_wall_seconds = (start.elapsed().as_secs_f64())
+        phases = ["drift_and_predict", "tree", "density", "neighbour_lists", "gradients", "switch", "forces"]
+        case_labels = (results.iter().map(|r| r.label.clone()).collect::<Vec<_>>())
+        case_wall_seconds = (results.iter().map(|r| r.wall_seconds).collect::<Vec<f64>>())
+        case_particle_updates = (results.iter().map(|r| r.particle_updates as i64).collect::<Vec<i64>>())
+        case_mean_active_fraction = (results.iter().map(|r| r.mean_active_fraction).collect::<Vec<f64>>())
+        case_phase_seconds = (results.iter().map(|r| r.phase_seconds.to_vec()).collect::<Vec<_>>())
+        experiment_file = text
+    };
+    std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;
+    Ok((md, results))
+}

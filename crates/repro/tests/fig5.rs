@@ -1,0 +1,145 @@
+//! Figure 5 at a tiny scale: a run interrupted after some blocks and resumed from its
+//! checkpoint ends bit-identical to an uninterrupted run, and the outputs are written.
+
+use repro::Scale;
+use repro::planet_disc::{Interrupted, PlanetExperiment, run_case};
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// The fig5 experiment shrunk further than its CI scale, so that three runs of a case stay
+/// within seconds: 3000 particles, 6 yr.
+fn tiny() -> PlanetExperiment {
+    let file = root().join("experiments/fig5.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let mut exp = PlanetExperiment::parse(&text, &file)
+        .unwrap()
+        .at_scale(Scale::Ci);
+    exp.disc.particles = 3000;
+    exp.physics.duration_years = 6.0;
+    exp.output.checkpoint_interval_years = 2.0;
+    exp.output.snapshot_interval_years = 3.0;
+    exp
+}
+
+#[test]
+fn an_interrupted_and_resumed_run_is_bit_identical() {
+    let exp = tiny();
+    let bar = indicatif::ProgressBar::hidden();
+    let base = std::env::temp_dir().join(format!("sph-av-test-fig5-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&base);
+    for case in &exp.cases {
+        let whole = run_case(&exp, case, 5, &base.join("whole"), false, None, &bar).unwrap();
+        assert_eq!(whole.resumed_from_years, None);
+        let dir = base.join("split");
+        let err = run_case(&exp, case, 5, &dir, false, Some(3), &bar).unwrap_err();
+        let stop = err.downcast_ref::<Interrupted>().expect("an interruption");
+        assert_eq!(stop.years, 3.0);
+        let resumed = run_case(&exp, case, 5, &dir, true, None, &bar).unwrap();
+        assert_eq!(resumed.resumed_from_years, Some(3.0));
+        assert_eq!(
+            whole.final_position, resumed.final_position,
+            "{}",
+            case.label
+        );
+        assert_eq!(whole.final_velocity, resumed.final_velocity);
+        assert_eq!(whole.final_smoothing_length, resumed.final_smoothing_length);
+        assert_eq!(whole.final_multiplier, resumed.final_multiplier);
+        assert_eq!(
+            whole.accreted_planet.to_bits(),
+            resumed.accreted_planet.to_bits()
+        );
+        // Snapshots with the column names SPH tools expect.
+        let snap = dir
+            .join("snapshots")
+            .join(format!("{}_t0006.0yr.parquet", case.label));
+        let f = std::fs::File::open(&snap).unwrap_or_else(|_| panic!("{}", snap.display()));
+        use polars::prelude::SerReader;
+        let frame = polars::prelude::ParquetReader::new(f).finish().unwrap();
+        for c in ["x", "y", "vx", "vy", "h", "rho", "m"] {
+            assert!(frame.column(c).is_ok(), "snapshot lacks `{c}`");
+        }
+        assert_eq!(frame.height(), resumed.final_position.len());
+    }
+    // A checkpoint of other parameters is refused, not silently resumed.
+    let mut other = exp.clone();
+    other.physics.temperature = 20.0;
+    let err = run_case(
+        &other,
+        &other.cases[0],
+        5,
+        &base.join("split"),
+        true,
+        None,
+        &bar,
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(err.contains("fingerprint"), "{err}");
+}
+
+/// The whole pipeline at the file's CI scale: maps, profiles, the table; a snapshot of the
+/// numbers (3 significant digits) and what must hold whatever they are.
+#[test]
+fn fig5_at_ci_scale() {
+    use repro::report::significant;
+    let out = std::env::temp_dir().join(format!("sph-av-test-fig5ci-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let opts = repro::runner::RunOptions {
+        scale: Scale::Ci,
+        out: Some(out.clone()),
+        progress: false,
+        ..Default::default()
+    };
+    let (md, results) =
+        repro::planet_disc::repro(&root().join("experiments/fig5.toml"), &root(), &opts).unwrap();
+    for f in [
+        "fig5.png",
+        "fig5.svg",
+        "profiles.png",
+        "profiles.svg",
+        "fig5.csv",
+        "fig5.parquet",
+        "fig5.md",
+        "run.toml",
+    ] {
+        let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|_| panic!("{f} was not written"));
+        assert!(meta.len() > 100, "{f} is nearly empty");
+    }
+    assert!(std::fs::metadata(out.join("fig5.svg")).unwrap().len() < 4_000_000);
+    assert!(md.contains("| NK |"));
+    let text = std::fs::read_to_string(root().join("experiments/fig5.toml")).unwrap();
+    let exp = PlanetExperiment::parse(&text, Path::new("fig5.toml"))
+        .unwrap()
+        .at_scale(Scale::Ci);
+    let mut snap = String::from("case,gap_depth,gap_width,wakes,f_away,f_wake,accreted\n");
+    for r in &results {
+        // Mass is conserved: what is not in the disc was accreted.
+        let disc: f64 = r.final_mass.iter().sum();
+        let total = disc + r.accreted_planet + r.accreted_star;
+        assert!((total - exp.disc.total_mass).abs() < 1e-12 * exp.disc.total_mass);
+        assert!(
+            r.final_multiplier
+                .iter()
+                .all(|f| f.is_finite() && *f >= 0.0)
+        );
+        let n = repro::planet_disc::numbers(&exp, r);
+        snap.push_str(&format!(
+            "{},{},{},{},{},{},{}\n",
+            r.label,
+            significant(n.gap_depth, 3),
+            significant(n.gap_width, 3),
+            n.wake_contrast
+                .iter()
+                .map(|c| significant(*c, 3))
+                .collect::<Vec<_>>()
+                .join(" "),
+            significant(n.multiplier_away, 3),
+            significant(n.multiplier_wake, 3),
+            r.accreted_particles
+        ));
+    }
+    insta::assert_snapshot!("fig5_ci", snap);
+}
