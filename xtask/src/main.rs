@@ -29,7 +29,7 @@ enum Command {
     List,
     /// Run an experiment (or `all`) and write its tables and figures.
     Repro {
-        /// Experiment names (file stems in experiments/), or `all`. Several names run in
+        /// Experiment names (file stems in experiments/), paths to .toml files, or `all`. Several names run in
         /// one process and share runs (a case already run is not run again).
         #[arg(required = true)]
         names: Vec<String>,
@@ -139,7 +139,12 @@ fn main() -> anyhow::Result<()> {
             } else {
                 let mut files = Vec::new();
                 for name in &names {
-                    let file = root.join("experiments").join(format!("{name}.toml"));
+                    // A path to a .toml file runs that file (your own experiment).
+                    let file = if name.ends_with(".toml") {
+                        PathBuf::from(name)
+                    } else {
+                        root.join("experiments").join(format!("{name}.toml"))
+                    };
                     if !file.exists() {
                         let known: Vec<String> = experiment_files(&root)?
                             .iter()

@@ -306,23 +306,12 @@ pub fn repro_map(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<
     );
     crate::plots::register_font();
     let stem = out.join(&exp.experiment.name);
-    let (png, svg) = (stem.with_extension("png"), stem.with_extension("svg"));
-    map_on(
-        &BitMapBackend::new(&png, (800, 800)).into_drawing_area(),
-        window,
-        &points,
-        prm.threshold,
-        &title,
-    )
-    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
-    map_on(
-        &SVGBackend::new(&svg, (800, 800)).into_drawing_area(),
-        window,
-        &points,
-        prm.threshold,
-        &title,
-    )
-    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
+    crate::plots::png_and_svg(
+        &stem,
+        (800, 800),
+        &|a| map_on(&a, window, &points, prm.threshold, &title),
+        &|a| map_on(&a, window, &points, prm.threshold, &title),
+    )?;
     let md = format!(
         "# Figure 3: alignments in a portion of the ring ({} particles, {} yr, case `{}`, scale `{}`)\n\n\
          | where | particles | δA+ (%) | δA− (%) | excess |\n|---|---|---|---|---|\n\

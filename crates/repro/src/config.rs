@@ -183,6 +183,42 @@ pub struct Numerics {
     pub h_tolerance: f64,
 }
 
+impl Numerics {
+    /// The engine configuration these numerics give, with the physics of a run: pressure on
+    /// or off, the isothermal sound speed (T in K, μ), α, β and the "∇·v < 0 only" gate.
+    pub fn engine_config(
+        &self,
+        pressure: bool,
+        temperature: f64,
+        mean_molecular_weight: f64,
+        alpha: f64,
+        beta: f64,
+        av_only_where_converging: bool,
+    ) -> sph_core::SimulationConfig {
+        sph_core::SimulationConfig {
+            kernel: self.kernel,
+            neighbours: self.neighbours,
+            pressure,
+            sound_speed: sph_core::eos::SoundSpeed::Uniform {
+                sound_speed: sph_core::units::isothermal_sound_speed(
+                    temperature,
+                    mean_molecular_weight,
+                ),
+            },
+            alpha,
+            beta,
+            av_only_where_converging,
+            courant: self.courant,
+            acceleration_factor: self.acceleration_factor,
+            orbit_fraction: self.orbit_fraction,
+            dt_max: sph_core::units::years_to_code(self.sample_interval_years),
+            max_levels: self.max_levels,
+            stepping: self.stepping,
+            h_tolerance: self.h_tolerance,
+        }
+    }
+}
+
 /// `[diagnostics]` of the ring test.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

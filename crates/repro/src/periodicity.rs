@@ -15,7 +15,6 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
-use sph_core::eos::SoundSpeed;
 use sph_core::gravity::PointMass;
 use sph_core::{Particles, Simulation, SimulationConfig, units};
 use std::path::{Path, PathBuf};
@@ -192,25 +191,15 @@ pub struct PeriodicityRun {
 }
 
 fn engine_config(exp: &PeriodicityExperiment) -> SimulationConfig {
-    let (p, n) = (&exp.physics, &exp.numerics);
-    SimulationConfig {
-        kernel: n.kernel,
-        neighbours: n.neighbours,
-        pressure: p.pressure,
-        sound_speed: SoundSpeed::Uniform {
-            sound_speed: units::isothermal_sound_speed(p.temperature, p.mean_molecular_weight),
-        },
-        alpha: p.alpha,
-        beta: p.beta,
-        av_only_where_converging: false,
-        courant: n.courant,
-        acceleration_factor: n.acceleration_factor,
-        orbit_fraction: n.orbit_fraction,
-        dt_max: units::years_to_code(n.sample_interval_years),
-        max_levels: n.max_levels,
-        stepping: n.stepping,
-        h_tolerance: n.h_tolerance,
-    }
+    let p = &exp.physics;
+    exp.numerics.engine_config(
+        p.pressure,
+        p.temperature,
+        p.mean_molecular_weight,
+        p.alpha,
+        p.beta,
+        false,
+    )
 }
 
 /// The ids to track: nearest each figure radius, then `sample` evenly spaced in radius.
@@ -625,20 +614,6 @@ where
     Ok(())
 }
 
-fn both_formats(
-    stem: &Path,
-    size: (u32, u32),
-    draw_png: &dyn Fn(DrawingArea<BitMapBackend, Shift>) -> DrawResult,
-    draw_svg: &dyn Fn(DrawingArea<SVGBackend, Shift>) -> DrawResult,
-) -> anyhow::Result<()> {
-    let (png, svg) = (stem.with_extension("png"), stem.with_extension("svg"));
-    draw_png(BitMapBackend::new(&png, size).into_drawing_area())
-        .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
-    draw_svg(SVGBackend::new(&svg, size).into_drawing_area())
-        .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
-    Ok(())
-}
-
 /// Runs a `b_periodicity` file at both particle numbers; writes fig2, period_ratio,
 /// periods.{csv,parquet,md} and run.toml.
 pub fn repro(
@@ -673,14 +648,14 @@ pub fn repro(
     crate::plots::register_font();
     let (t0, yrs) = (exp.tracking.discard_years, exp.tracking.figure_years);
     let main = &runs[0];
-    both_formats(
+    crate::plots::png_and_svg(
         &out.join(&exp.experiment.name),
         (1000, 600),
         &|a| fig2_on(a, main, t0, yrs),
         &|a| fig2_on(a, main, t0, yrs),
     )?;
     let r_max = exp.disc.outer_radius;
-    both_formats(
+    crate::plots::png_and_svg(
         &out.join("period_ratio"),
         (1000, 650),
         &|a| ratio_on(a, &runs, r_max),

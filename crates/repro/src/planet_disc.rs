@@ -16,7 +16,6 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
-use sph_core::eos::SoundSpeed;
 use sph_core::gravity::{Motion, PointMass};
 use sph_core::{Particles, Simulation, SimulationConfig, Vector, units};
 use std::path::{Path, PathBuf};
@@ -231,25 +230,15 @@ impl PlanetExperiment {
     }
 
     fn engine_config(&self, case: &PlanetCase) -> SimulationConfig {
-        let (p, n) = (&self.physics, &self.numerics);
-        SimulationConfig {
-            kernel: n.kernel,
-            neighbours: n.neighbours,
-            pressure: true,
-            sound_speed: SoundSpeed::Uniform {
-                sound_speed: units::isothermal_sound_speed(p.temperature, p.mean_molecular_weight),
-            },
-            alpha: case.alpha,
-            beta: p.beta,
-            av_only_where_converging: false,
-            courant: n.courant,
-            acceleration_factor: n.acceleration_factor,
-            orbit_fraction: n.orbit_fraction,
-            dt_max: units::years_to_code(n.sample_interval_years),
-            max_levels: n.max_levels,
-            stepping: n.stepping,
-            h_tolerance: n.h_tolerance,
-        }
+        let p = &self.physics;
+        self.numerics.engine_config(
+            true,
+            p.temperature,
+            p.mean_molecular_weight,
+            case.alpha,
+            p.beta,
+            false,
+        )
     }
 }
 
@@ -884,40 +873,22 @@ pub fn repro(
     crate::plots::register_font();
     let stem = out.join(&exp.experiment.name);
     let width = 130 + 520 * maps.len() as u32;
-    let (png, svg) = (stem.with_extension("png"), stem.with_extension("svg"));
-    maps_on(
-        BitMapBackend::new(&png, (width, 560)).into_drawing_area(),
-        &maps,
-        range,
-    )
-    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
     // The SVG draws every cell as a rectangle: coarsened to at most 100 × 100 cells a
     // panel to keep the file small (the PNG has the full grid).
     let coarse: Vec<(String, Grid, Vector<2>)> = maps
         .iter()
         .map(|(t, g, p)| (t.clone(), coarsen(g, g.nx.div_ceil(100)), *p))
         .collect();
-    maps_on(
-        SVGBackend::new(&svg, (width, 560)).into_drawing_area(),
-        &coarse,
-        range,
-    )
-    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
+    crate::plots::png_and_svg(&stem, (width, 560), &|a| maps_on(a, &maps, range), &|a| {
+        maps_on(a, &coarse, range)
+    })?;
     let a = exp.planet.orbit_radius;
-    let pstem = out.join("profiles");
-    let (png, svg) = (pstem.with_extension("png"), pstem.with_extension("svg"));
-    profiles_on(
-        BitMapBackend::new(&png, (1000, 600)).into_drawing_area(),
-        &results,
-        a,
-    )
-    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
-    profiles_on(
-        SVGBackend::new(&svg, (1000, 600)).into_drawing_area(),
-        &results,
-        a,
-    )
-    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
+    crate::plots::png_and_svg(
+        &out.join("profiles"),
+        (1000, 600),
+        &|area| profiles_on(area, &results, a),
+        &|area| profiles_on(area, &results, a),
+    )?;
     let md = markdown(&exp, &results, &nums, opts.scale);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     let mut frame = DataFrame::new_infer_height(vec![

@@ -33,7 +33,23 @@ const PALETTE: [RGBColor; 10] = [
     RGBColor(127, 127, 127),
 ];
 
-type DrawResult = Result<(), Box<dyn std::error::Error>>;
+pub type DrawResult = Result<(), Box<dyn std::error::Error>>;
+
+/// Draws a figure twice, as `<stem>.png` and `<stem>.svg`, with the same drawing code
+/// (one closure per backend type).
+pub fn png_and_svg(
+    stem: &Path,
+    size: (u32, u32),
+    draw_png: &dyn Fn(DrawingArea<BitMapBackend, Shift>) -> DrawResult,
+    draw_svg: &dyn Fn(DrawingArea<SVGBackend, Shift>) -> DrawResult,
+) -> anyhow::Result<()> {
+    let (png, svg) = (stem.with_extension("png"), stem.with_extension("svg"));
+    draw_png(BitMapBackend::new(&png, size).into_drawing_area())
+        .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
+    draw_svg(SVGBackend::new(&svg, size).into_drawing_area())
+        .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
+    Ok(())
+}
 
 /// One quantity of every case against time: `value` gives (t in yr, y) pairs.
 struct Series<'a> {
@@ -114,21 +130,12 @@ where
 
 fn time_series(results: &[RingCaseResult], stem: &Path, what: &Series) -> anyhow::Result<()> {
     register_font();
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    time_series_on(
-        BitMapBackend::new(&png, (1000, 650)).into_drawing_area(),
-        results,
-        what,
+    png_and_svg(
+        stem,
+        (1000, 650),
+        &|a| time_series_on(a, results, what),
+        &|a| time_series_on(a, results, what),
     )
-    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
-    time_series_on(
-        SVGBackend::new(&svg, (1000, 650)).into_drawing_area(),
-        results,
-        what,
-    )
-    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
-    Ok(())
 }
 
 /// Σ_max(t)/Σ_max(0) of every case: `<stem>.png` and `<stem>.svg`.
@@ -286,17 +293,7 @@ pub fn profiles(results: &[RingCaseResult], stem: &Path) -> anyhow::Result<()> {
     if chosen.is_empty() {
         return Ok(());
     }
-    let png = stem.with_extension("png");
-    let svg = stem.with_extension("svg");
-    profiles_on(
-        BitMapBackend::new(&png, (1000, 650)).into_drawing_area(),
-        &chosen,
-    )
-    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", png.display()))?;
-    profiles_on(
-        SVGBackend::new(&svg, (1000, 650)).into_drawing_area(),
-        &chosen,
-    )
-    .map_err(|e| anyhow::anyhow!("drawing {}: {e}", svg.display()))?;
-    Ok(())
+    png_and_svg(stem, (1000, 650), &|a| profiles_on(a, &chosen), &|a| {
+        profiles_on(a, &chosen)
+    })
 }

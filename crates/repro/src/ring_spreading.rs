@@ -8,9 +8,8 @@ use diagnostics::alignment::{self, AlignmentParams, Alignments, Membership};
 use diagnostics::profile::{Profile, surface_density};
 use diagnostics::ring;
 use rayon::prelude::*;
-use sph_core::eos::SoundSpeed;
 use sph_core::gravity::PointMass;
-use sph_core::{Particles, Simulation, SimulationConfig, StepStats, Vector, units};
+use sph_core::{Particles, Simulation, SimulationConfig, StepStats, Vector};
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
@@ -70,27 +69,14 @@ pub fn measure_alignments(
 /// The engine configuration of a case.
 pub fn simulation_config(exp: &RingExperiment, case: &Case) -> SimulationConfig {
     let p = &exp.physics;
-    let n = &exp.numerics;
-    SimulationConfig {
-        kernel: n.kernel,
-        neighbours: n.neighbours,
-        pressure: case.pressure.unwrap_or(p.pressure),
-        sound_speed: SoundSpeed::Uniform {
-            sound_speed: units::isothermal_sound_speed(p.temperature, p.mean_molecular_weight),
-        },
-        alpha: case.alpha,
-        beta: p.beta,
-        av_only_where_converging: case
-            .av_only_where_converging
-            .unwrap_or(p.av_only_where_converging),
-        courant: n.courant,
-        acceleration_factor: n.acceleration_factor,
-        orbit_fraction: n.orbit_fraction,
-        dt_max: units::years_to_code(n.sample_interval_years),
-        max_levels: n.max_levels,
-        stepping: n.stepping,
-        h_tolerance: n.h_tolerance,
-    }
+    exp.numerics.engine_config(
+        case.pressure.unwrap_or(p.pressure),
+        p.temperature,
+        p.mean_molecular_weight,
+        case.alpha,
+        p.beta,
+        cfg_gate(exp, case),
+    )
 }
 
 /// Runs one case.

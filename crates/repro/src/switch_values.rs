@@ -369,24 +369,14 @@ pub fn settle(
         mass.clone(),
         crate::ic::ring_initial_h(&exp.ring, n.neighbours, mass[0]),
     )?;
-    let cfg = SimulationConfig {
-        kernel: n.kernel,
-        neighbours: n.neighbours,
-        pressure: s.pressure,
-        sound_speed: SoundSpeed::Uniform {
-            sound_speed: units::isothermal_sound_speed(s.temperature, s.mean_molecular_weight),
-        },
-        alpha: s.alpha,
-        beta: s.beta,
-        av_only_where_converging: false,
-        courant: n.courant,
-        acceleration_factor: n.acceleration_factor,
-        orbit_fraction: n.orbit_fraction,
-        dt_max: units::years_to_code(n.sample_interval_years),
-        max_levels: n.max_levels,
-        stepping: n.stepping,
-        h_tolerance: n.h_tolerance,
-    };
+    let cfg = n.engine_config(
+        s.pressure,
+        s.temperature,
+        s.mean_molecular_weight,
+        s.alpha,
+        s.beta,
+        false,
+    );
     let mut sim = Simulation::new(
         p,
         vec![PointMass::star(exp.ring.star_mass).with_accretion_radius(s.accretion_radius)],
