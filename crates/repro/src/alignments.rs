@@ -5,42 +5,23 @@
 
 use crate::config::{self, RingExperiment};
 use crate::paper;
-use crate::ring_spreading::{self, RingCaseResult, measure_alignments};
-use crate::runner::{self, Progress, RunOptions};
-use anyhow::Context;
+use crate::ring_spreading::{RingCaseResult, measure_alignments};
+use crate::runner::RunOptions;
 use diagnostics::alignment::{self, AlignmentParams, Membership};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use polars::prelude::*;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
-/// Loads a ring-layout file at a scale, keeps the selected cases and runs them.
+/// Runs the file's cases and writes `run.toml`.
 fn run(
     file: &Path,
     root: &Path,
     opts: &RunOptions,
-) -> anyhow::Result<(RingExperiment, Vec<RingCaseResult>, PathBuf, u64)> {
-    let mut exp = config::load_ring(file)?.at_scale(opts.scale);
-    runner::select_cases(&mut exp.cases, &opts.cases, file)?;
-    let seed = opts.seed.unwrap_or(exp.experiment.seed);
-    let out = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("results").join(&exp.experiment.name));
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
-    let progress = Progress::new(opts.progress);
-    let start = Instant::now();
-    let (results, threads) = runner::with_threads(opts.threads, || {
-        (
-            ring_spreading::run_all(&exp, seed, &progress, &opts.cache),
-            rayon::current_num_threads(),
-        )
-    })?;
-    let results = results?;
-    let total = start.elapsed().as_secs_f64();
+) -> anyhow::Result<(RingExperiment, Vec<RingCaseResult>, PathBuf)> {
+    let (exp, results, out, seed, threads, total) = crate::report::run_ring_file(file, root, opts)?;
     crate::report::write_run_record(file, root, opts, &exp, seed, threads, total, &results, &out)?;
-    Ok((exp, results, out, seed))
+    Ok((exp, results, out))
 }
 
 /// One row per case: δA± at the end (both readings), at the start, and the paper's values.
@@ -184,7 +165,7 @@ pub fn table3_markdown(
 /// Runs a Table 3 (`alignments`) experiment and writes table3.{csv,parquet,md}, the
 /// alignment time series and the excess-against-time figure.
 pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<String> {
-    let (exp, results, out, _) = run(file, root, opts)?;
+    let (exp, results, out) = run(file, root, opts)?;
     let name = &exp.experiment.name;
     crate::report::write_frame(&mut table3_frame(&results)?, &out, name)?;
     crate::report::write_frame(
@@ -260,7 +241,7 @@ where
 /// Runs a Figure 3 (`alignment_map`) experiment: its one case, then the map of its final
 /// state (the particle counted in its group), `fig3.{png,svg}` and `fig3.md` with the counts.
 pub fn repro_map(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<String> {
-    let (exp, results, out, _) = run(file, root, opts)?;
+    let (exp, results, out) = run(file, root, opts)?;
     let (Some(window), Some(settings), Some(r)) = (&exp.figure, &exp.alignments, results.first())
     else {
         anyhow::bail!(

@@ -164,10 +164,21 @@ pub struct RingOutcome {
     pub out_dir: PathBuf,
 }
 
-/// Runs a ring-spreading experiment file and writes everything into the output directory.
-pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<RingOutcome> {
-    let exp_full = config::load_ring(file)?;
-    let mut exp: RingExperiment = exp_full.at_scale(opts.scale);
+/// What [`run_ring_file`] returns: the experiment at its scale, the results, the output
+/// directory, the seed, the thread count and the wall time.
+pub type RingRun = (
+    RingExperiment,
+    Vec<RingCaseResult>,
+    PathBuf,
+    u64,
+    usize,
+    f64,
+);
+
+/// Loads a ring-layout file at the options' scale, keeps the selected cases, and runs them
+/// (through the options' run cache) into the output directory it creates.
+pub fn run_ring_file(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<RingRun> {
+    let mut exp: RingExperiment = config::load_ring(file)?.at_scale(opts.scale);
     runner::select_cases(&mut exp.cases, &opts.cases, file)?;
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
     let out: PathBuf = opts
@@ -184,7 +195,19 @@ pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result
         )
     })?;
     let results = results?;
-    let total = start.elapsed().as_secs_f64();
+    Ok((
+        exp,
+        results,
+        out,
+        seed,
+        threads,
+        start.elapsed().as_secs_f64(),
+    ))
+}
+
+/// Runs a ring-spreading experiment file and writes everything into the output directory.
+pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<RingOutcome> {
+    let (exp, results, out, seed, threads, total) = run_ring_file(file, root, opts)?;
     let mut frame = ring_frame(&results)?;
     write_frame(&mut frame, &out, &exp.experiment.name)?;
     let mut series = ring_time_series(&results)?;
