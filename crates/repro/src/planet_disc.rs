@@ -685,6 +685,7 @@ where
         .configure_mesh()
         .x_desc("R (au)")
         .y_desc("Σ (M_sun/au²)")
+        .y_label_formatter(&|v| format!("{v:.1e}"))
         .label_style(("sans-serif", 14))
         .draw()?;
     let line = |p: &Profile| -> Vec<(f64, f64)> {
