@@ -33,12 +33,14 @@ pub enum SphError {
     },
     /// A particle asked for a time step smaller than the deepest block level allows.
     #[error(
-        "particle {particle} needs dt = {dt:e} but the smallest block step is {dt_min:e}; raise `max_levels`"
+        "particle {particle} needs dt = {dt:e} but the smallest block step is {dt_min:e}; raise `max_levels` or look at the particle: {state}"
     )]
     TimeStepTooSmall {
         particle: usize,
         dt: f64,
         dt_min: f64,
+        /// The particle's state, for diagnosis (id, |r|, h, |v|, |a|, v_sig, neighbours).
+        state: String,
     },
 }
 

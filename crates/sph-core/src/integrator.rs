@@ -423,10 +423,21 @@ impl<const D: usize> Simulation<D> {
             let i = i as usize;
             let want = dt[k];
             if want < dt_min && !self.inside_accretion_radius(i) {
+                let p = &self.particles;
                 return Err(SphError::TimeStepTooSmall {
                     particle: i,
                     dt: want,
                     dt_min,
+                    state: format!(
+                        "id {}, |r| = {:.4e}, h = {:.4e}, |v| = {:.4e}, |a| = {:.4e}, v_sig = {:.4e}, {} neighbours in 2h (code units)",
+                        p.id[i],
+                        p.position[i].norm(),
+                        p.smoothing_length[i],
+                        p.velocity[i].norm(),
+                        p.acceleration[i].norm(),
+                        p.signal_speed[i],
+                        p.neighbour_count[i]
+                    ),
                 });
             }
             // Smallest l with dt_max / 2^l <= want.

@@ -181,3 +181,45 @@ fn a_falling_particle_is_accreted_with_its_mass_and_momentum() {
         assert!((x.norm() - r_ring).abs() < 1e-3 * r_ring);
     }
 }
+
+/// A particle that needs a step below the deepest level stops the run with an error that
+/// names it and gives its state, so the user can see why (here: 1e-3 au from the star, whose
+/// orbit there lasts 2e-4 code units, against a smallest step of 1/4).
+#[test]
+fn a_too_small_time_step_names_the_particle_and_its_state() {
+    // A 6 × 6 patch of particles (spacing 2e-5) about (1e-3, 0), on circular velocities.
+    let (mut pos, mut vel) = (Vec::new(), Vec::new());
+    for a in 0..6 {
+        for b in 0..6 {
+            let x = Vector::<2>::new(1e-3 + 2e-5 * (a as f64 - 2.5), 2e-5 * (b as f64 - 2.5));
+            let v = (1.0 / x.norm()).sqrt();
+            pos.push(x);
+            vel.push(Vector::<2>::new(-x[1], x[0]) * (v / x.norm()));
+        }
+    }
+    let p = Particles::new(pos, vel, vec![1e-10; 36], 2e-5).unwrap();
+    let cfg = SimulationConfig {
+        neighbours: 12.0,
+        pressure: false,
+        alpha: 0.0,
+        beta: 0.0,
+        dt_max: 1.0,
+        max_levels: 2,
+        ..Default::default()
+    };
+    let err = Simulation::new(p, vec![PointMass::star(1.0)], cfg, Box::new(NoSwitch))
+        .err()
+        .expect("the step is far too small");
+    let text = err.to_string();
+    assert!(
+        matches!(
+            err,
+            sph_core::SphError::TimeStepTooSmall { particle: 0, .. }
+        ),
+        "{text}"
+    );
+    assert!(
+        text.contains("id 0") && text.contains("|r| = 9.5131e-4"),
+        "{text}"
+    );
+}
