@@ -11,9 +11,9 @@ use sph_core::Vector;
 pub fn gaussian_ring(ic: &RingSetup, seed: u64) -> (Vec<Vector<2>>, Vec<Vector<2>>, Vec<f64>) {
     let mut rng = Rng::new(seed);
     let r_top = ic.radius + ic.truncation * ic.width;
-    let mut pos = Vec::with_capacity(ic.particles);
-    let mut vel = Vec::with_capacity(ic.particles);
-    while pos.len() < ic.particles {
+    let mut radius = Vec::with_capacity(ic.particles);
+    let mut azimuth = Vec::with_capacity(ic.particles);
+    while radius.len() < ic.particles {
         let x = rng.normal();
         let accept = rng.uniform();
         let phi = 2.0 * std::f64::consts::PI * rng.uniform();
@@ -24,18 +24,34 @@ pub fn gaussian_ring(ic: &RingSetup, seed: u64) -> (Vec<Vector<2>>, Vec<Vector<2
         if r <= 0.0 || accept * r_top > r {
             continue;
         }
-        let v = (sph_core::units::G * ic.star_mass / r).sqrt();
+        radius.push(r);
+        azimuth.push(phi);
+    }
+    circular_orbits(&radius, &azimuth, ic.star_mass, ic.total_mass)
+}
+
+/// Particles at radii `r` and azimuths `phi` on exactly circular, anticlockwise Keplerian
+/// orbits about `star_mass`, equal masses summing to `total_mass`, put in spatial order:
+/// particles close in space close in memory (cache locality of the neighbour loops), an
+/// order that is a pure function of the drawn positions.
+fn circular_orbits(
+    r: &[f64],
+    phi: &[f64],
+    star_mass: f64,
+    total_mass: f64,
+) -> (Vec<Vector<2>>, Vec<Vector<2>>, Vec<f64>) {
+    let (mut pos, mut vel) = (Vec::with_capacity(r.len()), Vec::with_capacity(r.len()));
+    for (&r, &phi) in r.iter().zip(phi) {
+        let v = (sph_core::units::G * star_mass / r).sqrt();
         let (s, c) = phi.sin_cos();
         pos.push(Vector::<2>::new(r * c, r * s));
         vel.push(Vector::<2>::new(-v * s, v * c));
     }
-    // Particles close in space are put close in memory (cache locality of the neighbour
-    // loops); the order is a pure function of the drawn positions.
     let order = sph_core::particles::spatial_order(&pos);
     let pos = order.iter().map(|&k| pos[k]).collect();
     let vel = order.iter().map(|&k| vel[k]).collect();
-    let m = ic.total_mass / ic.particles as f64;
-    (pos, vel, vec![m; ic.particles])
+    let m = total_mass / r.len() as f64;
+    (pos, vel, vec![m; r.len()])
 }
 
 /// First guess of the smoothing length on the ring, from its peak surface density
@@ -61,8 +77,8 @@ pub fn power_law_disc(
         disc.outer_radius,
         disc.surface_density_exponent,
     );
-    let mut pos = Vec::with_capacity(disc.particles);
-    let mut vel = Vec::with_capacity(disc.particles);
+    let mut radius = Vec::with_capacity(disc.particles);
+    let mut azimuth = Vec::with_capacity(disc.particles);
     for _ in 0..disc.particles {
         let u = rng.uniform();
         let phi = 2.0 * std::f64::consts::PI * rng.uniform();
@@ -72,16 +88,10 @@ pub fn power_law_disc(
             let q = 2.0 - p;
             (a.powf(q) + u * (b.powf(q) - a.powf(q))).powf(1.0 / q)
         };
-        let v = (sph_core::units::G * disc.star_mass / r).sqrt();
-        let (s, c) = phi.sin_cos();
-        pos.push(Vector::<2>::new(r * c, r * s));
-        vel.push(Vector::<2>::new(-v * s, v * c));
+        radius.push(r);
+        azimuth.push(phi);
     }
-    let order = sph_core::particles::spatial_order(&pos);
-    let pos = order.iter().map(|&k| pos[k]).collect();
-    let vel = order.iter().map(|&k| vel[k]).collect();
-    let m = disc.total_mass / disc.particles as f64;
-    (pos, vel, vec![m; disc.particles])
+    circular_orbits(&radius, &azimuth, disc.star_mass, disc.total_mass)
 }
 
 /// First guess of h on a power-law disc, from its mean surface density.
