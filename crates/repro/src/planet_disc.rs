@@ -425,18 +425,7 @@ pub fn run_case(
         substeps: sim.stats().substeps - substeps0,
         mean_active_fraction: active_fraction_sum / this_call.max(1) as f64,
         resumed_from_years,
-        phase_seconds: {
-            let p = sim.stats().phase_seconds;
-            [
-                p.drift_and_predict,
-                p.tree,
-                p.density,
-                p.neighbour_lists,
-                p.gradients,
-                p.switch,
-                p.forces,
-            ]
-        },
+        phase_seconds: sim.stats().phase_seconds.as_array(),
     })
 }
 
@@ -936,7 +925,7 @@ pub fn repro(
         threads = (threads as i64)
         git_commit = (runner::git_commit(root))
         total_wall_seconds = (start.elapsed().as_secs_f64())
-        phases = ["drift_and_predict", "tree", "density", "neighbour_lists", "gradients", "switch", "forces"]
+        phases = (sph_core::PhaseSeconds::NAMES.to_vec())
         case_labels = (results.iter().map(|r| r.label.clone()).collect::<Vec<_>>())
         case_wall_seconds = (results.iter().map(|r| r.wall_seconds).collect::<Vec<f64>>())
         case_particle_updates = (results.iter().map(|r| r.particle_updates as i64).collect::<Vec<i64>>())

@@ -265,18 +265,7 @@ pub fn write_run_record(
                 particle_updates: r.stats.particle_updates,
                 interactions: r.stats.interactions,
                 particle_updates_per_second: r.stats.particle_updates as f64 / r.wall_seconds,
-                phase_seconds: {
-                    let p = r.stats.phase_seconds;
-                    [
-                        p.drift_and_predict,
-                        p.tree,
-                        p.density,
-                        p.neighbour_lists,
-                        p.gradients,
-                        p.switch,
-                        p.forces,
-                    ]
-                },
+                phase_seconds: r.stats.phase_seconds.as_array(),
             })
             .collect(),
         experiment_file: std::fs::read_to_string(file)?,

@@ -150,6 +150,32 @@ pub struct PhaseSeconds {
     pub forces: f64,
 }
 
+impl PhaseSeconds {
+    /// The phase names, in the order of [`PhaseSeconds::as_array`].
+    pub const NAMES: [&'static str; 7] = [
+        "drift_and_predict",
+        "tree",
+        "density",
+        "neighbour_lists",
+        "gradients",
+        "switch",
+        "forces",
+    ];
+
+    /// The seconds of each phase, in the order of [`PhaseSeconds::NAMES`].
+    pub fn as_array(&self) -> [f64; 7] {
+        [
+            self.drift_and_predict,
+            self.tree,
+            self.density,
+            self.neighbour_lists,
+            self.gradients,
+            self.switch,
+            self.forces,
+        ]
+    }
+}
+
 /// Gas accreted by one point mass so far.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Accretion<const D: usize> {
