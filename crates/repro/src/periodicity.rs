@@ -254,31 +254,21 @@ pub fn run_one(
     )?;
     let n_tracked = tracked_ids.len();
     let mut series: Vec<(Vec<f64>, Vec<f64>, f64)> = vec![(Vec::new(), Vec::new(), 0.0); n_tracked];
-    // Where each tracked id sits in the particle arrays (indices shift only on accretion).
-    let slot_of = |sim: &Simulation<2>| -> Vec<Option<usize>> {
-        let mut slot = vec![None; n_tracked];
-        for (i, &id) in sim.particles.id.iter().enumerate() {
-            if let Some(k) = tracked_ids.iter().position(|t| t.0 == id) {
-                slot[k] = Some(i);
-            }
-        }
-        slot
-    };
-    let mut slots = slot_of(&sim);
-    let mut tracked_index: Vec<Option<usize>> = vec![None; sim.particles.len()];
-    for (k, s) in slots.iter().enumerate() {
-        if let Some(i) = s {
-            tracked_index[*i] = Some(k);
-        }
-    }
+    // Tracked particles are found by their stable id: accretion, at the end of any
+    // particle's step, renumbers the arrays in the middle of a block.
+    let slot_of_id: std::collections::HashMap<u32, usize> = tracked_ids
+        .iter()
+        .enumerate()
+        .map(|(k, t)| (t.0, k))
+        .collect();
     let blocks = (exp.physics.duration_years / exp.numerics.sample_interval_years).round() as usize;
     let discard = exp.tracking.discard_years;
     for b in 1..=blocks {
         let mut record = |s: &Simulation<2>, active: &[u32]| {
             let t = units::code_to_years(s.time());
             for &i in active {
-                if let Some(Some(k)) = tracked_index.get(i as usize) {
-                    let (ts, fs, r) = &mut series[*k];
+                if let Some(&k) = slot_of_id.get(&s.particles.id[i as usize]) {
+                    let (ts, fs, r) = &mut series[k];
                     ts.push(t);
                     fs.push(s.particles.av_multiplier[i as usize]);
                     if t >= discard {
@@ -289,15 +279,6 @@ pub fn run_one(
         };
         sim.advance_block_observed(&mut record)
             .map_err(|e| anyhow::anyhow!("disc with {particles} particles: {e}"))?;
-        if sim.particles.len() != tracked_index.len() {
-            slots = slot_of(&sim);
-            tracked_index = vec![None; sim.particles.len()];
-            for (k, s) in slots.iter().enumerate() {
-                if let Some(i) = s {
-                    tracked_index[*i] = Some(k);
-                }
-            }
-        }
         bar.set_position((b as f64 * exp.numerics.sample_interval_years) as u64);
     }
     bar.finish();

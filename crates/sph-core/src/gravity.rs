@@ -29,8 +29,9 @@ pub struct PointMass {
     /// Plummer softening length ε (au).
     pub softening: f64,
     pub motion: Motion,
-    /// Gas particles closer than this (au) are accreted: removed from the gas at the next
-    /// synchronisation point, their mass and momentum counted (0 = no accretion).
+    /// Gas particles closer than this (au) are accreted: removed from the gas at the end of
+    /// the first of their own steps that ends inside, their mass and momentum counted
+    /// (0 = no accretion).
     #[serde(default)]
     pub accretion_radius: f64,
 }

@@ -245,6 +245,7 @@ impl<const D: usize> Simulation<D> {
         };
         let all: Vec<u32> = (0..n as u32).collect();
         let dt = sim.compute(&all, &vec![0.0; n])?;
+        let (all, dt) = sim.accrete_among(all, dt);
         sim.assign_levels(&all, &dt, true)?;
         for &i in &all {
             sim.open_kick(i as usize);
@@ -316,8 +317,14 @@ impl<const D: usize> Simulation<D> {
         let end = self.tick + self.step_ticks(0);
         while self.tick < end {
             let clock = std::time::Instant::now();
-            let deepest = *self.level.iter().max().unwrap_or(&0);
-            let delta = self.step_ticks(deepest);
+            // The next substep ends where the earliest particle's step ends. (On the block
+            // grid that is the deepest level's step, unless accretion just removed the only
+            // particle on that level mid-step.)
+            let next_end = (0..self.particles.len())
+                .map(|i| self.step_start[i] + self.step_ticks(self.level[i]))
+                .min()
+                .unwrap_or(end);
+            let delta = next_end.min(end) - self.tick;
             // Drift every particle with its half-step velocity.
             let dt = delta as f64 * self.tick_length();
             self.particles
@@ -356,6 +363,7 @@ impl<const D: usize> Simulation<D> {
                 self.particles.velocity[i] =
                     self.velocity_half[i] + self.particles.acceleration[i] * (0.5 * dts[k]);
             }
+            let (active, new_dt) = self.accrete_among(active, new_dt);
             self.assign_levels(&active, &new_dt, false)?;
             for &i in &active {
                 self.step_start[i as usize] = tick;
@@ -363,28 +371,23 @@ impl<const D: usize> Simulation<D> {
             }
             observe(self, &active);
         }
-        self.accrete();
         Ok(())
     }
 
-    /// True if particle i is inside some point mass's accretion radius: it will be removed at
-    /// the next synchronisation point, so it may take the smallest step even where it needs
-    /// a smaller one (its path inside the sink does not matter).
-    fn inside_accretion_radius(&self, i: usize) -> bool {
-        let t = self.time();
-        let x = self.particles.position[i];
-        self.point_masses.iter().any(|m| {
-            m.accretion_radius > 0.0 && (x - m.position::<D>(t)).norm() < m.accretion_radius
-        })
-    }
-
-    /// At a synchronisation point, removes every particle within the accretion radius of a
-    /// point mass (the first such mass in `point_masses` takes it) and books its mass and
-    /// momentum on that mass. The point masses' motions are prescribed, so the booked mass
-    /// does not change their gravity; it is reported.
-    fn accrete(&mut self) {
+    /// Accretion, at the end of every particle's own step: of the particles in `active`
+    /// (which have just been kicked to the end of their step), those within the accretion
+    /// radius of a point mass are removed (the first such mass in `point_masses` takes it)
+    /// and their mass and momentum booked on that mass. Returns the remaining active
+    /// particles, renumbered, with their desired steps.
+    ///
+    /// A particle is removed at the end of the step that took it inside, a step chosen while
+    /// it was outside; it never takes a step inside a sink, where the unsoftened potential
+    /// would demand ever smaller ones. The point masses' motions are prescribed, so the booked
+    /// mass does not change their gravity; it is reported by [`Self::accreted`]. If every
+    /// particle would go, none is removed (there would be no gas left to simulate).
+    fn accrete_among(&mut self, active: Vec<u32>, dt: Vec<f64>) -> (Vec<u32>, Vec<f64>) {
         if self.point_masses.iter().all(|m| m.accretion_radius <= 0.0) {
-            return;
+            return (active, dt);
         }
         let t = self.time();
         let centres: Vec<Vector<D>> = self
@@ -393,30 +396,28 @@ impl<const D: usize> Simulation<D> {
             .map(|m| m.position::<D>(t))
             .collect();
         let n = self.particles.len();
-        let taker: Vec<Option<usize>> = (0..n)
-            .map(|i| {
-                let x = self.particles.position[i];
-                self.point_masses
-                    .iter()
-                    .zip(&centres)
-                    .position(|(m, c)| (x - c).norm() < m.accretion_radius)
-            })
+        let taker = |i: usize| {
+            let x = self.particles.position[i];
+            self.point_masses
+                .iter()
+                .zip(&centres)
+                .position(|(m, c)| (x - c).norm() < m.accretion_radius)
+        };
+        let taken: Vec<(usize, usize)> = active
+            .iter()
+            .filter_map(|&i| taker(i as usize).map(|k| (i as usize, k)))
             .collect();
-        let removed = taker.iter().filter(|t| t.is_some()).count();
-        // Nothing to remove; or everything, which would leave no gas to simulate: then the
-        // particles stay (and are not booked) and the caller sees them inside the radius.
-        if removed == 0 || removed == n {
-            return;
+        if taken.is_empty() || taken.len() == n {
+            return (active, dt);
         }
-        let keep: Vec<bool> = taker.iter().map(|t| t.is_none()).collect();
-        for (i, t) in taker.iter().enumerate() {
-            if let Some(k) = *t {
-                let m = self.particles.mass[i];
-                let a = &mut self.accreted[k];
-                a.particles += 1;
-                a.mass += m;
-                a.momentum += self.particles.velocity[i] * m;
-            }
+        let mut keep = vec![true; n];
+        for &(i, k) in &taken {
+            keep[i] = false;
+            let m = self.particles.mass[i];
+            let a = &mut self.accreted[k];
+            a.particles += 1;
+            a.mass += m;
+            a.momentum += self.particles.velocity[i] * m;
         }
         let mut new_index = vec![u32::MAX; n];
         let mut next = 0u32;
@@ -439,6 +440,12 @@ impl<const D: usize> Simulation<D> {
         }
         // Indices changed: the next step builds a new tree.
         self.tree = Tree::default();
+        active
+            .iter()
+            .zip(dt)
+            .filter(|&(&i, _)| keep[i as usize])
+            .map(|(&i, d)| (new_index[i as usize], d))
+            .unzip()
     }
 
     /// Chooses new levels for `active` from their desired steps.
@@ -448,7 +455,7 @@ impl<const D: usize> Simulation<D> {
         for (k, &i) in active.iter().enumerate() {
             let i = i as usize;
             let want = dt[k];
-            if want < dt_min && !self.inside_accretion_radius(i) {
+            if want < dt_min {
                 let p = &self.particles;
                 return Err(SphError::TimeStepTooSmall {
                     particle: i,

@@ -132,9 +132,16 @@ fn bad_parameters_are_typed_errors() {
 /// accretion radius of 0.5, while a ring of test particles orbits at r = 1.5 (outside it).
 /// Free fall from r₀ reaches r = 0.5 at t = sqrt(r₀³/2) (√(x(1−x)) + arccos √x), x = r/r₀,
 /// ≈ 3.66 code units. After 6 code units the faller must be gone, booked with its mass and
-/// a momentum pointing at the star with at least the free-fall speed √(2(1/r − 1/r₀)) at
-/// r = 0.5 (it is booked at the first synchronisation inside the radius, so a little
-/// faster), and the ring particles keep their ids 0..63 in order.
+/// a momentum pointing at the star with the free-fall speed √(2(1/r − 1/r₀)) of a radius
+/// between 0.45 and 0.5: it is booked at the end of its first step that ends inside, a
+/// step chosen outside (at most 1/200 of the local orbit, in which it covers about 0.02 of
+/// radius at this speed). The block (dt_max = 1) is far longer than that step: a particle that lived
+/// on inside the sink until the block's end would fall through the unsoftened star
+/// first. The ring particles keep their ids 0..63 in order, and their orbits: the faller
+/// is removed in the middle of the ring's steps (it was alone on the deeper levels), and
+/// the ring must still be kicked at the end of its own steps (radius within 1e-3 after
+/// half an orbit, as without the faller; a missed kick lets the ring drift on straight
+/// lines and leaves 4e-2).
 #[test]
 fn a_falling_particle_is_accreted_with_its_mass_and_momentum() {
     let mut pos = Vec::new();
@@ -156,27 +163,38 @@ fn a_falling_particle_is_accreted_with_its_mass_and_momentum() {
         pressure: false,
         alpha: 0.0,
         beta: 0.0,
-        dt_max: 0.05,
+        dt_max: 1.0,
         max_levels: 12,
         ..Default::default()
     };
     let star = PointMass::star(1.0).with_accretion_radius(0.5);
     let mut sim = Simulation::new(p, vec![star], cfg, Box::new(NoSwitch)).unwrap();
-    for _ in 0..120 {
+    for _ in 0..6 {
         sim.advance_block().unwrap();
     }
     let acc = sim.accreted()[0];
     assert_eq!(acc.particles, 1);
     assert_eq!(acc.mass, 3e-10);
-    let speed_at_radius = (2.0_f64 * (1.0 / 0.5 - 1.0 / 3.0)).sqrt();
+    let free_fall = |r: f64| (2.0 * (1.0 / r - 1.0 / 3.0)).sqrt();
     let p_acc = acc.momentum / acc.mass;
     eprintln!(
-        "accreted with velocity ({:.4}, {:.4}), free-fall speed at r_acc {speed_at_radius:.4}",
-        p_acc[0], p_acc[1]
+        "accreted with velocity ({:.4}, {:.4}), free-fall speed at 0.5 {:.4}, at 0.45 {:.4}",
+        p_acc[0],
+        p_acc[1],
+        free_fall(0.5),
+        free_fall(0.45)
     );
-    assert!(p_acc[0] < -speed_at_radius && p_acc[1].abs() < 1e-9 * p_acc[0].abs());
+    assert!(p_acc[0] < -free_fall(0.5) && p_acc[0] > -free_fall(0.45));
+    assert!(p_acc[1].abs() < 1e-9 * p_acc[0].abs());
     assert_eq!(sim.particles.len(), 64);
     assert_eq!(sim.particles.id, (0..64).collect::<Vec<u32>>());
+    let worst = sim
+        .particles
+        .position
+        .iter()
+        .map(|x| (x.norm() - r_ring).abs())
+        .fold(0.0, f64::max);
+    eprintln!("ring radius error {worst:.3e}");
     for x in &sim.particles.position {
         assert!((x.norm() - r_ring).abs() < 1e-3 * r_ring);
     }
