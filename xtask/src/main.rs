@@ -2,7 +2,7 @@
 //!
 //! - `cargo xtask list`: every experiment file with its one-line description;
 //! - `cargo xtask repro NAME...|all [--scale ci|paper] [--threads N] [--seed S] [--out DIR]
-//!   [--case LABEL]... [--resume]`;
+//!   [--case LABEL]... [--resume [--merge DIR]...]`;
 //! - `cargo xtask bench [--threads N]`: engine throughput.
 
 mod bench;
@@ -48,9 +48,14 @@ enum Command {
         /// Run only the case with this label (repeat for several; ring experiments).
         #[arg(long = "case")]
         cases: Vec<String>,
-        /// Continue from the last checkpoints (experiments that write them, e.g. fig5).
+        /// Continue an earlier run in the output directory: from the last checkpoints
+        /// (fig5), or keeping the rows already in the table (table3).
         #[arg(long)]
         resume: bool,
+        /// With --resume (table3): also take finished rows from this directory, a partial
+        /// run of the same file, scale and seed (repeat for several).
+        #[arg(long = "merge", requires = "resume")]
+        merge_from: Vec<PathBuf>,
     },
     /// Measure particle updates and neighbour interactions per second.
     Bench {
@@ -117,6 +122,7 @@ fn main() -> anyhow::Result<()> {
             out,
             cases,
             resume,
+            merge_from,
         } => {
             // Ctrl-C: long runs stop at the next block with a checkpoint written.
             ctrlc::set_handler(|| {
@@ -133,6 +139,7 @@ fn main() -> anyhow::Result<()> {
                 cases: (!cases.is_empty()).then_some(cases),
                 cache: Default::default(),
                 resume,
+                merge_from,
             };
             let files = if names.iter().any(|n| n == "all") {
                 experiment_files(&root)?

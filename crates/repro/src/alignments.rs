@@ -5,12 +5,15 @@
 
 use crate::config::{self, RingExperiment};
 use crate::paper;
-use crate::ring_spreading::{RingCaseResult, measure_alignments};
-use crate::runner::RunOptions;
-use diagnostics::alignment::{self, AlignmentParams, Membership};
+use crate::ring_spreading::{RingCaseResult, measure_alignments, read_back_result};
+use crate::runner::{RunOptions, RunRecord};
+use anyhow::Context;
+use diagnostics::alignment::{self, AlignmentParams, Alignments, Membership};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use polars::prelude::*;
+use sph_core::{PhaseSeconds, StepStats};
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 /// Runs the file's cases and writes `run.toml`.
@@ -22,6 +25,173 @@ fn run(
     let (exp, results, out, seed, threads, total) = crate::report::run_ring_file(file, root, opts)?;
     crate::report::write_run_record(file, root, opts, &exp, seed, threads, total, &results, &out)?;
     Ok((exp, results, out))
+}
+
+/// As [`run`], but cases that an earlier run of the same experiment file, scale and seed
+/// left in `out` (its `run.toml` and `alignment_timeseries.parquet`), or in one of the
+/// `merge_from` directories, are read back instead of run again (`repro table3 --resume
+/// [--merge DIR]`): a table whose rows take hours can be completed across invocations or
+/// machines. The record lists the read-back cases and the wall time of the runs they came
+/// from.
+fn run_resuming(
+    file: &Path,
+    root: &Path,
+    opts: &RunOptions,
+) -> anyhow::Result<(RingExperiment, Vec<RingCaseResult>, PathBuf)> {
+    let mut exp: RingExperiment = config::load_ring(file)?.at_scale(opts.scale);
+    crate::runner::select_cases(&mut exp.cases, &opts.cases, file)?;
+    let seed = opts.seed.unwrap_or(exp.experiment.seed);
+    let out = opts
+        .out
+        .clone()
+        .unwrap_or_else(|| root.join("results").join(&exp.experiment.name));
+    let mut done = HashMap::new();
+    let mut earlier_wall = 0.0;
+    for dir in std::iter::once(&out).chain(&opts.merge_from) {
+        let (rows, record) = read_finished(file, &exp, dir, opts.scale, seed)?;
+        if opts.merge_from.contains(dir) && record.is_none() {
+            anyhow::bail!(
+                "{}: no run.toml and alignment_timeseries.parquet to merge",
+                dir.display()
+            );
+        }
+        let mut used = false;
+        for (label, r) in rows {
+            if let std::collections::hash_map::Entry::Vacant(e) = done.entry(label) {
+                e.insert(r);
+                used = true;
+            }
+        }
+        if let Some(p) = record.filter(|_| used) {
+            earlier_wall += p.total_wall_seconds + p.resumed_wall_seconds;
+        }
+    }
+    let todo: Vec<String> = exp
+        .cases
+        .iter()
+        .filter(|c| !done.contains_key(&c.label))
+        .map(|c| c.label.clone())
+        .collect();
+    let (mut fresh, threads, total) = if todo.is_empty() {
+        (Vec::new(), rayon::current_num_threads(), 0.0)
+    } else {
+        let sub = RunOptions {
+            cases: Some(todo),
+            ..opts.clone()
+        };
+        let (_, results, _, _, threads, total) = crate::report::run_ring_file(file, root, &sub)?;
+        (results, threads, total)
+    };
+    let mut resumed = Vec::new();
+    let mut results = Vec::new();
+    for c in &exp.cases {
+        if let Some(k) = fresh.iter().position(|r| r.label == c.label) {
+            results.push(fresh.remove(k));
+        } else if let Some(r) = done.remove(&c.label) {
+            resumed.push(c.label.clone());
+            results.push(r);
+        }
+    }
+    let mut record =
+        crate::report::run_record(file, root, opts, &exp, seed, threads, total, &results)?;
+    record.resumed_cases = resumed;
+    record.resumed_wall_seconds = earlier_wall;
+    record.write(&out)?;
+    Ok((exp, results, out))
+}
+
+/// The cases of an earlier run in `out` (see [`run_resuming`]), by label, and its record;
+/// nothing if `out` holds no run. An earlier run of another file, scale or seed is an error.
+fn read_finished(
+    file: &Path,
+    exp: &RingExperiment,
+    out: &Path,
+    scale: crate::Scale,
+    seed: u64,
+) -> anyhow::Result<(HashMap<String, RingCaseResult>, Option<RunRecord>)> {
+    let record_path = out.join("run.toml");
+    let series_path = out.join("alignment_timeseries.parquet");
+    if !record_path.exists() || !series_path.exists() {
+        return Ok((HashMap::new(), None));
+    }
+    let text = std::fs::read_to_string(&record_path)
+        .with_context(|| format!("reading {}", record_path.display()))?;
+    let record: RunRecord = toml::from_str(&text)
+        .with_context(|| format!("{}: not a run record", record_path.display()))?;
+    let current = std::fs::read_to_string(file)?;
+    if record.experiment_file != current || record.scale != scale || record.seed != seed {
+        anyhow::bail!(
+            "{}: cannot resume from it: it records a run of another experiment file, scale or \
+             seed than {} at scale `{scale:?}` with seed {seed}; run without --resume to start \
+             afresh, or give another --out",
+            record_path.display(),
+            file.display()
+        );
+    }
+    let frame = ParquetReader::new(
+        std::fs::File::open(&series_path)
+            .with_context(|| format!("opening {}", series_path.display()))?,
+    )
+    .finish()?;
+    let column = |name: &str| -> anyhow::Result<Vec<f64>> {
+        Ok(frame
+            .column(name)
+            .and_then(|c| c.f64().cloned())
+            .map_err(|e| anyhow::anyhow!("{}: column `{name}`: {e}", series_path.display()))?
+            .into_no_null_iter()
+            .collect())
+    };
+    let labels: Vec<String> = frame
+        .column("case")
+        .and_then(|c| c.str().cloned())
+        .map_err(|e| anyhow::anyhow!("{}: column `case`: {e}", series_path.display()))?
+        .iter()
+        .map(|s| s.unwrap_or_default().to_owned())
+        .collect();
+    let (t, p, m, p1, m1) = (
+        column("t_yr")?,
+        column("prograde_pct")?,
+        column("retrograde_pct")?,
+        column("prograde_pct_neighbours_only")?,
+        column("retrograde_pct_neighbours_only")?,
+    );
+    // The measured fraction is not in the table; the reports do not use it.
+    let reading = |prograde_percent, retrograde_percent| Alignments {
+        prograde_percent,
+        retrograde_percent,
+        measured_percent: f64::NAN,
+    };
+    let mut done = HashMap::new();
+    for case in &exp.cases {
+        let Some(timing) = record.case.iter().find(|c| c.label == case.label) else {
+            continue;
+        };
+        let rows: Vec<usize> = (0..labels.len())
+            .filter(|&k| labels[k] == case.label)
+            .collect();
+        if rows.is_empty() {
+            continue;
+        }
+        let stats = StepStats {
+            substeps: timing.substeps,
+            particle_updates: timing.particle_updates,
+            interactions: timing.interactions,
+            av_dissipated: f64::NAN,
+            phase_seconds: PhaseSeconds::from_array(timing.phase_seconds),
+        };
+        let result = read_back_result(
+            exp,
+            case,
+            rows.iter().map(|&k| t[k]).collect(),
+            rows.iter()
+                .map(|&k| [reading(p[k], m[k]), reading(p1[k], m1[k])])
+                .collect(),
+            timing.wall_seconds,
+            stats,
+        );
+        done.insert(case.label.clone(), result);
+    }
+    Ok((done, Some(record)))
 }
 
 /// One row per case: δA± at the end (both readings), at the start, and the paper's values.
@@ -165,7 +335,11 @@ pub fn table3_markdown(
 /// Runs a Table 3 (`alignments`) experiment and writes table3.{csv,parquet,md}, the
 /// alignment time series and the excess-against-time figure.
 pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<String> {
-    let (exp, results, out) = run(file, root, opts)?;
+    let (exp, results, out) = if opts.resume {
+        run_resuming(file, root, opts)?
+    } else {
+        run(file, root, opts)?
+    };
     let name = &exp.experiment.name;
     crate::report::write_frame(&mut table3_frame(&results)?, &out, name)?;
     crate::report::write_frame(

@@ -244,7 +244,22 @@ pub fn write_run_record(
     results: &[RingCaseResult],
     out: &Path,
 ) -> anyhow::Result<()> {
-    let record = RunRecord {
+    run_record(file, root, opts, exp, seed, threads, total, results)?.write(out)
+}
+
+/// The record [`write_run_record`] writes.
+#[allow(clippy::too_many_arguments)]
+pub fn run_record(
+    file: &Path,
+    root: &Path,
+    opts: &RunOptions,
+    exp: &RingExperiment,
+    seed: u64,
+    threads: usize,
+    total: f64,
+    results: &[RingCaseResult],
+) -> anyhow::Result<RunRecord> {
+    Ok(RunRecord {
         experiment: exp.experiment.name.clone(),
         file: file
             .strip_prefix(root)
@@ -256,6 +271,8 @@ pub fn write_run_record(
         threads,
         git_commit: runner::git_commit(root),
         total_wall_seconds: total,
+        resumed_cases: Vec::new(),
+        resumed_wall_seconds: 0.0,
         case: results
             .iter()
             .map(|r| CaseTiming {
@@ -269,9 +286,7 @@ pub fn write_run_record(
             })
             .collect(),
         experiment_file: std::fs::read_to_string(file)?,
-    };
-    std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;
-    Ok(())
+    })
 }
 
 /// Rounds to `digits` significant digits, for snapshots.

@@ -178,6 +178,49 @@ pub fn run_case(
     })
 }
 
+/// A case of an earlier run read back from its tables (`repro table3 --resume`): what
+/// identifies it, its δA± series and its work counters. What the tables do not hold (Σ
+/// series and profiles, final positions) is empty and the ring-spreading numbers are NaN;
+/// only the alignment reports take such results.
+pub fn read_back_result(
+    exp: &RingExperiment,
+    case: &Case,
+    alignment_times_years: Vec<f64>,
+    alignments: Vec<[Alignments; 2]>,
+    wall_seconds: f64,
+    stats: StepStats,
+) -> RingCaseResult {
+    let empty = || Profile {
+        edges: Vec::new(),
+        sigma: Vec::new(),
+    };
+    RingCaseResult {
+        label: case.label.clone(),
+        alpha: case.alpha,
+        switch: case.switch.label().to_owned(),
+        av_only_where_converging: cfg_gate(exp, case),
+        pressure: case.pressure.unwrap_or(exp.physics.pressure),
+        ours: case.ours,
+        times_years: Vec::new(),
+        sigma_max: Vec::new(),
+        radial_variance: Vec::new(),
+        mean_multiplier: Vec::new(),
+        profile_start: empty(),
+        profile_end: empty(),
+        delta_sigma: f64::NAN,
+        delta_sigma_trend: f64::NAN,
+        variance_growth: f64::NAN,
+        effective_viscosity: f64::NAN,
+        wall_seconds,
+        stats,
+        alignment_times_years,
+        alignments,
+        final_position: Vec::new(),
+        final_smoothing_length: Vec::new(),
+        rotation_sense: f64::NAN,
+    }
+}
+
 fn cfg_gate(exp: &RingExperiment, case: &Case) -> bool {
     case.av_only_where_converging
         .unwrap_or(exp.physics.av_only_where_converging)

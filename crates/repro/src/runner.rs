@@ -1,7 +1,7 @@
 //! What every experiment kind shares: thread pools, progress bars and the run record.
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Options from the command line.
@@ -20,8 +20,12 @@ pub struct RunOptions {
     pub cases: Option<Vec<String>>,
     /// Runs already made in this process (shared by `repro all`).
     pub cache: crate::ring_spreading::RunCache,
-    /// Continue long runs from their last checkpoint (kinds that write checkpoints).
+    /// Continue long runs from their last checkpoint (kinds that write checkpoints), or
+    /// keep the rows an earlier run left in the output directory (Table 3).
     pub resume: bool,
+    /// With `resume`: also read back finished rows from these directories (partial runs
+    /// of the same file, scale and seed made elsewhere, e.g. on another machine).
+    pub merge_from: Vec<PathBuf>,
 }
 
 impl Default for RunOptions {
@@ -35,6 +39,7 @@ impl Default for RunOptions {
             cases: None,
             cache: Default::default(),
             resume: false,
+            merge_from: Vec::new(),
         }
     }
 }
@@ -139,7 +144,7 @@ pub fn git_commit(root: &Path) -> String {
 }
 
 /// What `run.toml` records about a run.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Serialize, Deserialize)]
 pub struct RunRecord {
     pub experiment: String,
     pub file: String,
@@ -147,14 +152,34 @@ pub struct RunRecord {
     pub seed: u64,
     pub threads: usize,
     pub git_commit: String,
+    /// Wall time of this invocation.
     pub total_wall_seconds: f64,
+    /// Cases read back from an earlier run in the same directory (`--resume`), not run by
+    /// this invocation; their timings below are the earlier run's.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub resumed_cases: Vec<String>,
+    /// Total wall time of the earlier invocations those cases come from.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub resumed_wall_seconds: f64,
     pub case: Vec<CaseTiming>,
     /// The experiment file exactly as read.
     pub experiment_file: String,
 }
 
+impl RunRecord {
+    /// Writes the record as `out/run.toml`.
+    pub fn write(&self, out: &Path) -> anyhow::Result<()> {
+        std::fs::write(out.join("run.toml"), toml::to_string(self)?)?;
+        Ok(())
+    }
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
+}
+
 /// Timing of one case.
-#[derive(Debug, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CaseTiming {
     pub label: String,
     pub wall_seconds: f64,

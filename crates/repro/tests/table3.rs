@@ -172,3 +172,96 @@ fn an_unknown_case_label_is_refused_with_the_known_ones() {
         .to_string();
     assert!(err.contains("table3.toml") && err.contains("α=9 nothing") && err.contains("α=1.0 NK"));
 }
+
+/// `--resume` completes a table across invocations: the rows an earlier run left in the
+/// directory, and those of a partial run elsewhere (`--merge DIR`), are read back, not run,
+/// and the finished table equals one made in one go (bit for bit: the Parquet files keep
+/// every digit). A directory holding a run with another seed is refused.
+#[test]
+fn a_resumed_table_equals_one_made_in_one_go() {
+    let dir = scratch("resume");
+    let file = root().join("experiments/table3.toml");
+    let labels = |l: &[&str]| Some(l.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    let first = RunOptions {
+        scale: Scale::Ci,
+        out: Some(dir.join("resumed")),
+        progress: false,
+        cases: labels(&["α=0.0 None"]),
+        ..Default::default()
+    };
+    repro::alignments::repro(&file, &root(), &first).unwrap();
+    // A new cache each time: nothing is shared in memory between the invocations.
+    let elsewhere = RunOptions {
+        out: Some(dir.join("elsewhere")),
+        cases: labels(&["α=1.0 B"]),
+        cache: Default::default(),
+        ..first.clone()
+    };
+    repro::alignments::repro(&file, &root(), &elsewhere).unwrap();
+    let all = labels(&["α=0.0 None", "α=1.0 None", "α=1.0 B"]);
+    let resumed = RunOptions {
+        cases: all.clone(),
+        resume: true,
+        merge_from: vec![dir.join("elsewhere")],
+        cache: Default::default(),
+        ..first.clone()
+    };
+    let md_resumed = repro::alignments::repro(&file, &root(), &resumed).unwrap();
+    let fresh = RunOptions {
+        out: Some(dir.join("fresh")),
+        cases: all,
+        cache: Default::default(),
+        ..first.clone()
+    };
+    let md_fresh = repro::alignments::repro(&file, &root(), &fresh).unwrap();
+
+    let read = |sub: &str, name: &str| {
+        use polars::prelude::SerReader;
+        let f = std::fs::File::open(dir.join(sub).join(name)).unwrap();
+        polars::prelude::ParquetReader::new(f).finish().unwrap()
+    };
+    let series = (
+        read("resumed", "alignment_timeseries.parquet"),
+        read("fresh", "alignment_timeseries.parquet"),
+    );
+    assert_eq!(series.0.height(), series.1.height());
+    assert!(series.0.equals(&series.1));
+    let tables = (
+        read("resumed", "table3.parquet"),
+        read("fresh", "table3.parquet"),
+    );
+    assert_eq!(tables.0.height(), 3);
+    for name in [
+        "prograde_pct",
+        "retrograde_pct",
+        "prograde_pct_neighbours_only",
+    ] {
+        assert_eq!(column(&tables.0, name), column(&tables.1, name), "{name}");
+    }
+    // The markdown differs only in the last cell of a row, the wall time (each line loses
+    // what follows its last two bars).
+    let strip = |md: &str| {
+        md.lines()
+            .map(|l| l.rsplit_once('|').map_or(l, |(a, _)| a).to_owned())
+            .map(|l| l.rsplit_once('|').map_or(l.clone(), |(a, _)| a.to_owned()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(strip(&md_resumed), strip(&md_fresh));
+    let record = std::fs::read_to_string(dir.join("resumed/run.toml")).unwrap();
+    assert!(
+        record.contains(r#"resumed_cases = ["α=0.0 None", "α=1.0 B"]"#),
+        "{record}"
+    );
+
+    let other_seed = RunOptions {
+        seed: Some(7),
+        ..resumed
+    };
+    let err = repro::alignments::repro(&file, &root(), &other_seed)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        err.contains("run.toml") && err.contains("cannot resume"),
+        "{err}"
+    );
+}

@@ -174,6 +174,28 @@ impl PhaseSeconds {
             self.forces,
         ]
     }
+
+    /// The inverse of [`PhaseSeconds::as_array`] (for reading a run record back).
+    pub fn from_array(a: [f64; 7]) -> Self {
+        let [
+            drift_and_predict,
+            tree,
+            density,
+            neighbour_lists,
+            gradients,
+            switch,
+            forces,
+        ] = a;
+        Self {
+            drift_and_predict,
+            tree,
+            density,
+            neighbour_lists,
+            gradients,
+            switch,
+            forces,
+        }
+    }
 }
 
 /// Gas accreted by one point mass so far.
