@@ -215,6 +215,8 @@ impl Numerics {
             max_levels: self.max_levels,
             stepping: self.stepping,
             h_tolerance: self.h_tolerance,
+            // The paper's discs live in open space.
+            periodic_box: None,
         }
     }
 }

@@ -235,6 +235,7 @@ impl<const D: usize> Simulation<D> {
             why,
         };
         config.validate().map_err(|e| bad(e.to_string()))?;
+        let domain = crate::integrator::domain_of::<D>(&config).map_err(|e| bad(e.to_string()))?;
         let mut d = Dec { data: &data, at: 0 };
         if d.take(8).map_err(&bad)? != MAGIC {
             return Err(bad("wrong magic word".into()));
@@ -348,6 +349,7 @@ impl<const D: usize> Simulation<D> {
                 refits_since_build,
                 stats,
                 accreted,
+                domain,
             })
         })()
         .map_err(bad)?;

@@ -7,6 +7,7 @@
 //! Ω_i = 1 − (∂h/∂ρ) Σ_j m_j ∂W_ij/∂h = 1 + h/(Dρ) Σ_j m_j ∂W_ij/∂h.
 
 use crate::Vector;
+use crate::boundary::Domain;
 use crate::error::SphError;
 use crate::kernel::Kernel;
 use crate::neighbours::Tree;
@@ -41,8 +42,10 @@ const SEARCH_MARGIN: f64 = 1.1;
 /// Solves for h_i, ρ_i and Ω_i of particle `i`, starting from `h_guess`. On return
 /// `scratch` holds the last gather: the candidates' indices (i included) and their
 /// (distance, mass).
+#[allow(clippy::too_many_arguments)]
 pub fn solve<const D: usize>(
     tree: &Tree<D>,
+    domain: &Domain<D>,
     position: &[Vector<D>],
     mass: &[f64],
     i: usize,
@@ -60,11 +63,11 @@ pub fn solve<const D: usize>(
     'search: loop {
         let radius = 2.0 * SEARCH_MARGIN * h;
         indices.clear();
-        tree.gather(&x, radius, indices);
+        domain.for_images(&x, radius, |image| tree.gather(image, radius, indices))?;
         candidates.clear();
         candidates.extend(indices.iter().map(|&p| {
             let j = p as usize;
-            ((position[j] - x).norm(), mass[j])
+            (domain.separation(&position[j], &x).norm(), mass[j])
         }));
         loop {
             iterations += 1;

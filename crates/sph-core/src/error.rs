@@ -42,6 +42,11 @@ pub enum SphError {
         /// The particle's state, for diagnosis (id, |r|, h, |v|, |a|, v_sig, neighbours).
         state: String,
     },
+    /// A neighbour search radius reached half the periodic box.
+    #[error(
+        "a neighbour search of radius {radius:e} needs a periodic box wider than twice that; the narrowest side is {side:e} (use more particles across the box or fewer neighbours)"
+    )]
+    PeriodicBoxTooSmall { radius: f64, side: f64 },
 }
 
 /// Checks `value` lies in a range; returns [`SphError::InvalidParameter`] otherwise.

@@ -9,6 +9,7 @@
 //! Each pair term is antisymmetric in i and j, so Σ m_i a_i = 0 to round-off.
 
 use crate::Vector;
+use crate::boundary::Domain;
 use crate::kernel::Kernel;
 use crate::particles::Particles;
 
@@ -32,6 +33,7 @@ pub struct HydroForce<const D: usize> {
 pub fn hydro_force<const D: usize>(
     kernel: Kernel,
     visc: &Viscosity,
+    domain: &Domain<D>,
     p: &Particles<D>,
     velocity: &[Vector<D>],
     i: usize,
@@ -50,7 +52,7 @@ pub fn hydro_force<const D: usize>(
     let mut vsig = 2.0 * ci;
     for &jj in neighbours {
         let j = jj as usize;
-        let rij = xi - p.position[j];
+        let rij = domain.separation(&xi, &p.position[j]);
         let r2 = rij.norm_squared();
         if r2 == 0.0 {
             continue;

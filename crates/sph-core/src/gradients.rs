@@ -10,6 +10,7 @@
 //!   It is exact for any linear velocity field. The same operator on the accelerations gives
 //!   ∇a, from which d(∇·v)/dt = tr(∇a) − tr(V²).
 
+use crate::boundary::Domain;
 use crate::kernel::Kernel;
 use crate::particles::Particles;
 use crate::{Matrix, Vector};
@@ -25,6 +26,7 @@ pub struct Gradients<const D: usize> {
 /// Computes the gradients of particle `i` over `neighbours` (i excluded).
 pub fn velocity_gradients<const D: usize>(
     kernel: Kernel,
+    domain: &Domain<D>,
     p: &Particles<D>,
     velocity: &[Vector<D>],
     i: usize,
@@ -41,7 +43,7 @@ pub fn velocity_gradients<const D: usize>(
     let kernel_i = crate::kernel::ScaledKernel::<D>::new(kernel, hi);
     for &jj in neighbours {
         let j = jj as usize;
-        let rij = xi - p.position[j];
+        let rij = domain.separation(&xi, &p.position[j]);
         let r = rij.norm();
         if r == 0.0 {
             continue;

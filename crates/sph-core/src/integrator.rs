@@ -18,6 +18,7 @@
 //! the new step is aligned. In `Global` mode every particle takes the smallest step.
 
 use crate::Vector;
+use crate::boundary::Domain;
 use crate::density::{self, DensityParams};
 use crate::eos::SoundSpeed;
 use crate::error::{SphError, check_range};
@@ -68,6 +69,9 @@ pub struct SimulationConfig {
     pub stepping: TimeStepping,
     /// Relative tolerance of the h iteration.
     pub h_tolerance: f64,
+    /// Lower and upper corners of a box periodic along every axis (D values each); `None`
+    /// for open space.
+    pub periodic_box: Option<(Vec<f64>, Vec<f64>)>,
 }
 
 impl Default for SimulationConfig {
@@ -87,6 +91,7 @@ impl Default for SimulationConfig {
             max_levels: 16,
             stepping: TimeStepping::Block,
             h_tolerance: 1e-6,
+            periodic_box: None,
         }
     }
 }
@@ -219,6 +224,24 @@ impl<const D: usize> Default for Accretion<D> {
     }
 }
 
+/// The domain a configuration asks for, checked against the dimension.
+pub(crate) fn domain_of<const D: usize>(config: &SimulationConfig) -> Result<Domain<D>, SphError> {
+    let Some((lower, upper)) = &config.periodic_box else {
+        return Ok(Domain::open());
+    };
+    if lower.len() != D || upper.len() != D {
+        return Err(SphError::InvalidParameter {
+            name: "periodic_box",
+            value: format!("{} and {} values", lower.len(), upper.len()),
+            allowed: "one value per dimension in each corner",
+        });
+    }
+    Domain::periodic(
+        Vector::<D>::from_column_slice(lower),
+        Vector::<D>::from_column_slice(upper),
+    )
+}
+
 /// A running simulation.
 pub struct Simulation<const D: usize> {
     pub particles: Particles<D>,
@@ -235,6 +258,7 @@ pub struct Simulation<const D: usize> {
     pub(crate) refits_since_build: u32,
     pub(crate) stats: StepStats,
     pub(crate) accreted: Vec<Accretion<D>>,
+    pub(crate) domain: Domain<D>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -247,6 +271,11 @@ impl<const D: usize> Simulation<D> {
         mut switch: Box<dyn ViscositySwitch<D>>,
     ) -> Result<Self, SphError> {
         config.validate()?;
+        let domain = domain_of::<D>(&config)?;
+        let mut particles = particles;
+        for x in particles.position.iter_mut() {
+            *x = domain.wrap(x);
+        }
         let n = particles.len();
         switch.init(n);
         let mut sim = Self {
@@ -264,6 +293,7 @@ impl<const D: usize> Simulation<D> {
             refits_since_build: 0,
             stats: StepStats::default(),
             accreted: vec![Accretion::default(); point_masses.len()],
+            domain,
         };
         let all: Vec<u32> = (0..n as u32).collect();
         let dt = sim.compute(&all, &vec![0.0; n])?;
@@ -349,11 +379,17 @@ impl<const D: usize> Simulation<D> {
             let delta = next_end.min(end) - self.tick;
             // Drift every particle with its half-step velocity.
             let dt = delta as f64 * self.tick_length();
+            let domain = self.domain;
             self.particles
                 .position
                 .par_iter_mut()
                 .zip(self.velocity_half.par_iter())
-                .for_each(|(x, v)| *x += v * dt);
+                .for_each(|(x, v)| {
+                    *x += v * dt;
+                    if domain.period.is_some() {
+                        *x = domain.wrap(x);
+                    }
+                });
             self.tick += delta;
             let tick = self.tick;
             let active: Vec<u32> = (0..self.particles.len() as u32)
@@ -517,6 +553,7 @@ impl<const D: usize> Simulation<D> {
     /// predicted velocities; returns their desired time steps.
     fn compute(&mut self, active: &[u32], dt: &[f64]) -> Result<Vec<f64>, SphError> {
         let cfg = self.config.clone();
+        let domain = self.domain;
         let n = self.particles.len();
         let velocity: &[Vector<D>] = if self.tick == 0 {
             &self.particles.velocity
@@ -565,6 +602,7 @@ impl<const D: usize> Simulation<D> {
                     let i = i as usize;
                     density::solve(
                         tree,
+                        &domain,
                         &p.position,
                         &p.mass,
                         i,
@@ -624,16 +662,18 @@ impl<const D: usize> Simulation<D> {
                     })
                     .map(|&(j, _)| j)
                     .collect();
-                tree.reaching_beyond(&p.position[i], state.search_radius, &mut out);
-                out
+                domain.for_images(&p.position[i], 2.0 * tree.h_max(), |image| {
+                    tree.reaching_beyond(image, state.search_radius, &mut out)
+                })?;
+                Ok(out)
             })
-            .collect();
+            .collect::<Result<_, SphError>>()?;
         lap(&mut phases.neighbour_lists);
         let grads: Vec<_> = active
             .par_iter()
             .zip(lists.par_iter())
             .map(|(&i, list)| {
-                gradients::velocity_gradients(cfg.kernel, p, &velocity, i as usize, list)
+                gradients::velocity_gradients(cfg.kernel, &domain, p, &velocity, i as usize, list)
             })
             .collect();
         for ((&i, list), g) in active.iter().zip(lists).zip(grads) {
@@ -651,6 +691,7 @@ impl<const D: usize> Simulation<D> {
             velocity: &velocity,
             neighbours: &self.neighbours,
             time: self.time(),
+            domain: self.domain,
         };
         let multipliers = self.switch.update(&ctx, active, dt);
         for (&i, f) in active.iter().zip(multipliers) {
@@ -678,7 +719,15 @@ impl<const D: usize> Simulation<D> {
             .par_iter()
             .map(|&i| {
                 let i = i as usize;
-                let mut f = forces::hydro_force(cfg.kernel, &visc, p, &velocity, i, &neighbours[i]);
+                let mut f = forces::hydro_force(
+                    cfg.kernel,
+                    &visc,
+                    &domain,
+                    p,
+                    &velocity,
+                    i,
+                    &neighbours[i],
+                );
                 let x = p.position[i];
                 let mut omega2 = 0.0;
                 for (m, at) in &masses {
@@ -759,6 +808,7 @@ impl<const D: usize> Simulation<D> {
             velocity: &self.predicted,
             neighbours: &self.neighbours,
             time: self.time(),
+            domain: self.domain,
         }
     }
 

@@ -10,6 +10,7 @@
 //!
 //! The engine knows nothing of any particular paper: experiments live in the `repro` crate.
 
+pub mod boundary;
 pub mod checkpoint;
 pub mod density;
 pub mod eos;

@@ -254,6 +254,11 @@ impl<const D: usize> Tree<D> {
         d2
     }
 
+    /// The largest smoothing length in the tree (as of the last refresh); 0 if empty.
+    pub fn h_max(&self) -> f64 {
+        self.nodes.first().map_or(0.0, |n| n.h_max)
+    }
+
     /// Appends to `out` every particle j (including the query particle itself, if it is in
     /// the tree) with |x − r_j| < radius, using the positions the tree was built or refitted
     /// with.

@@ -17,6 +17,8 @@ pub struct SwitchContext<'a, const D: usize> {
     pub neighbours: &'a [Vec<u32>],
     /// Simulation time (code units).
     pub time: f64,
+    /// Open or periodic: separations are `domain.separation(x_i, x_j)`.
+    pub domain: crate::boundary::Domain<D>,
 }
 
 /// An artificial-viscosity switch.

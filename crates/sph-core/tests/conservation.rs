@@ -37,6 +37,109 @@ fn total_momentum_is_conserved_to_round_off_with_pressure_and_av() {
     );
 }
 
+/// The same in a periodic box: pairs that interact across a face (through the minimum image)
+/// must be in both lists with opposite forces, or Σ m a would not vanish.
+#[test]
+fn total_momentum_is_conserved_in_a_periodic_box() {
+    let mut rng = common::Rng(12);
+    let pos = common::random_box::<3>(3000, 1.0, 3);
+    let n = pos.len();
+    let vel: Vec<Vector<3>> = (0..n)
+        .map(|_| Vector::<3>::from_fn(|_, _| rng.uniform() - 0.5))
+        .collect();
+    let mass: Vec<f64> = (0..n).map(|_| 0.5 + rng.uniform()).collect();
+    let p = Particles::new(pos, vel, mass, 0.1).unwrap();
+    let cfg = SimulationConfig {
+        neighbours: 58.0,
+        pressure: true,
+        sound_speed: SoundSpeed::Uniform { sound_speed: 1.0 },
+        alpha: 1.0,
+        beta: 2.0,
+        periodic_box: Some((vec![0.0; 3], vec![1.0; 3])),
+        ..Default::default()
+    };
+    let sim = Simulation::new(p, vec![], cfg, Box::new(NoSwitch)).unwrap();
+    let p = &sim.particles;
+    let total: Vector<3> = (0..n).map(|i| p.acceleration[i] * p.mass[i]).sum();
+    let scale: f64 = (0..n).map(|i| p.acceleration[i].norm() * p.mass[i]).sum();
+    eprintln!("periodic: |Σ m a| / Σ m|a| = {:.2e}", total.norm() / scale);
+    assert!(total.norm() < 1e-12 * scale);
+    // Some pairs do interact across the faces (else the test would prove nothing).
+    let across = (0..n)
+        .filter(|&i| {
+            sim.neighbour_lists()[i]
+                .iter()
+                .any(|&j| (p.position[i] - p.position[j as usize]).norm() > 0.5)
+        })
+        .count();
+    assert!(
+        across > n / 10,
+        "{across} particles have a neighbour across a face"
+    );
+}
+
+/// A square lattice in a periodic box has no edge: every particle, at the faces and corners
+/// too, has the same density (to round-off), equal to the lattice's m/d².
+#[test]
+fn a_lattice_in_a_periodic_box_has_one_density_everywhere() {
+    let side = 20;
+    let d = 1.0 / side as f64;
+    let mut pos = Vec::new();
+    for a in 0..side {
+        for b in 0..side {
+            pos.push(Vector::<2>::new((a as f64 + 0.5) * d, (b as f64 + 0.5) * d));
+        }
+    }
+    let n = pos.len();
+    let p = Particles::new(pos, vec![Vector::<2>::zeros(); n], vec![d * d; n], 1.3 * d).unwrap();
+    let cfg = SimulationConfig {
+        neighbours: 20.0,
+        pressure: true,
+        sound_speed: SoundSpeed::Uniform { sound_speed: 1.0 },
+        periodic_box: Some((vec![0.0; 2], vec![1.0; 2])),
+        ..Default::default()
+    };
+    let sim = Simulation::new(p, vec![], cfg, Box::new(NoSwitch)).unwrap();
+    let rho = &sim.particles.density;
+    let (lo, hi) = rho
+        .iter()
+        .fold((f64::INFINITY, 0.0_f64), |(l, h), &r| (l.min(r), h.max(r)));
+    eprintln!("periodic lattice: ρ in [{lo:.12}, {hi:.12}]");
+    assert!(hi - lo < 1e-10 * hi, "density varies: {lo} .. {hi}");
+    // The cubic spline's summation density on a lattice is within 1 % of m/d² = 1 (the
+    // open-lattice test's bound); and no particle moves (forces balance exactly).
+    assert!((hi - 1.0).abs() < 0.01, "{hi}");
+    let a_max = sim
+        .particles
+        .acceleration
+        .iter()
+        .map(|a| a.norm())
+        .fold(0.0, f64::max);
+    assert!(a_max < 1e-9, "largest acceleration {a_max}");
+}
+
+/// A periodic box narrower than twice a search radius is refused with a typed error.
+#[test]
+fn a_periodic_box_too_small_for_the_neighbours_is_refused() {
+    let pos: Vec<Vector<2>> = (0..16)
+        .map(|k| Vector::<2>::new((k % 4) as f64 * 0.25 + 0.1, (k / 4) as f64 * 0.25 + 0.1))
+        .collect();
+    let p = Particles::new(pos, vec![Vector::<2>::zeros(); 16], vec![1.0; 16], 0.3).unwrap();
+    let cfg = SimulationConfig {
+        neighbours: 12.0,
+        periodic_box: Some((vec![0.0; 2], vec![1.0; 2])),
+        sound_speed: SoundSpeed::Uniform { sound_speed: 1.0 },
+        ..Default::default()
+    };
+    let err = Simulation::new(p, vec![], cfg, Box::new(NoSwitch))
+        .err()
+        .expect("12 neighbours need h ≈ 0.5 in a box of 16");
+    assert!(
+        matches!(err, sph_core::SphError::PeriodicBoxTooSmall { .. }),
+        "{err}"
+    );
+}
+
 /// Two rings of test particles (no pressure, no AV) on circular orbits at r = 1 and r = 4
 /// about a unit mass: the outer ring's period is 8 times longer, so block steps put the rings
 /// three levels apart.

@@ -82,7 +82,7 @@ pub fn local_alpha<const D: usize>(
     let mut vsig: f64 = p.sound_speed[i];
     for &jj in &ctx.neighbours[i] {
         let j = jj as usize;
-        let rij = xi - p.position[j];
+        let rij = ctx.domain.separation(&xi, &p.position[j]);
         let r = rij.norm();
         r_sum += sign(j) * p.mass[j] * prm.kernel.value::<D>(r, hi);
         let approach = if r > 0.0 {

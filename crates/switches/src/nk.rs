@@ -136,8 +136,9 @@ impl Nk {
         let neigh = ctx.neighbours[i]
             .iter()
             .map(|&j| j as usize)
-            .filter(|&j| (p.position[j] - xi).norm() < two_h)
-            .map(|j| (p.position[j], ctx.velocity[j]));
+            .map(|j| (ctx.domain.nearest_image(&p.position[j], &xi), j))
+            .filter(|(xj, _)| (xj - xi).norm() < two_h)
+            .map(|(xj, j)| (xj, ctx.velocity[j]));
         self.indicator(&xi, &ctx.velocity[i], neigh)
     }
 }

@@ -5,9 +5,10 @@
 //! c ln(ρ_L/ρ*) = c (ρ* − ρ_R)/sqrt(ρ* ρ_R) (Riemann invariant across the rarefaction =
 //! isothermal shock jump), shock speed s = ρ* u*/(ρ* − ρ_R).
 //!
-//! The strip is not periodic: its free edges expand at the sound speed, so the density is
-//! compared only where no edge wave has arrived by t = 0.15 (|x| < 0.3 and 0.3 < y < 0.7,
-//! at least 0.15 + 2h from every edge).
+//! The strip is periodic, x ∈ [−1, 1), y ∈ [0, 0.4): the left state fills x < 0, the right
+//! state x > 0, so a second, mirrored Riemann problem starts at x = ±1; its waves (speed ≤ c
+//! into the left state, s ≈ 1.3 c into the right) stay beyond |x| = 0.75 until t = 0.15, and
+//! the density is compared at |x| < 0.3, across the whole width.
 
 use sph_core::eos::SoundSpeed;
 use sph_core::{Particles, Simulation, SimulationConfig, TimeStepping, Vector};
@@ -49,14 +50,15 @@ fn exact_density(x: f64, t: f64, e: &Exact, rho_l: f64, rho_r: f64, c: f64) -> f
     }
 }
 
-/// L1 density error (mean |ρ − ρ_exact| over the measured particles) at t = 0.15 for a
-/// lattice of spacing `d` on the left (2d on the right, equal masses).
+/// L1 density error (mean |ρ − ρ_exact| over the particles at |x| < 0.3) at t = 0.15 for a
+/// lattice of spacing `d` on the left (2d on the right, equal masses) in the periodic strip.
 fn l1_error(d: f64, switch: &SwitchConfig) -> f64 {
     let (mut pos, mut vel) = (Vec::new(), Vec::new());
     let (rho_l, rho_r, c) = (1.0, 0.25, 1.0);
-    for (x0, x1, s) in [(-0.5, 0.0, d), (0.0, 0.5, 2.0 * d)] {
+    let width = 0.4;
+    for (x0, x1, s) in [(-1.0, 0.0, d), (0.0, 1.0, 2.0 * d)] {
         let nx = ((x1 - x0) / s).round() as usize;
-        let ny = (1.0 / s).round() as usize;
+        let ny = (width / s).round() as usize;
         for a in 0..nx {
             for b in 0..ny {
                 pos.push(Vector::<2>::new(
@@ -79,6 +81,7 @@ fn l1_error(d: f64, switch: &SwitchConfig) -> f64 {
         dt_max: t_end,
         max_levels: 16,
         stepping: TimeStepping::Global,
+        periodic_box: Some((vec![-1.0, 0.0], vec![1.0, width])),
         ..Default::default()
     };
     let mut sim = Simulation::new(p, vec![], cfg, switch.build::<2>(1.0).unwrap()).unwrap();
@@ -87,7 +90,7 @@ fn l1_error(d: f64, switch: &SwitchConfig) -> f64 {
     let (mut sum, mut count) = (0.0, 0);
     for i in 0..n {
         let x = sim.particles.position[i];
-        if x[0].abs() < 0.3 && x[1] > 0.3 && x[1] < 0.7 {
+        if x[0].abs() < 0.3 {
             sum +=
                 (sim.particles.density[i] - exact_density(x[0], t_end, &e, rho_l, rho_r, c)).abs();
             count += 1;
@@ -109,7 +112,8 @@ fn shock_tube_density_converges_for_every_switch() {
     // Bound: a shock-capturing scheme smears the shock and the rarefaction's corners over a
     // few h. With jumps of ≈ 0.25 in ρ, h ≈ 1.3 d on the left and 2.6 d on the right, and a
     // measured width of 0.6, smearing over ~3h gives L1 ≈ 0.25·3·2.6d/0.6 ≈ 0.03 at
-    // d = 0.01 (we measure 0.030 for every switch, 0.047 at d = 0.02): we assert 0.04.
+    // d = 0.01 (in the periodic strip we measure 0.026-0.027 for every switch, 0.040 at
+    // d = 0.02; 0.030 and 0.047 in the earlier open strip): we assert 0.04.
     let switches = [
         SwitchConfig::None,
         SwitchConfig::Balsara(Default::default()),
