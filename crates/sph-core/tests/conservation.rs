@@ -6,10 +6,12 @@ use sph_core::switch::NoSwitch;
 use sph_core::{Particles, Simulation, SimulationConfig, TimeStepping, Vector};
 use std::f64::consts::PI;
 
-#[test]
-fn total_momentum_is_conserved_to_round_off_with_pressure_and_av() {
-    let mut rng = common::Rng(11);
-    let pos = common::random_box::<3>(3000, 1.0, 2);
+/// 3000 random particles of random masses and velocities in the unit cube, pressure and AV
+/// on, in open space or in the periodic cube; returns the state after the first force
+/// evaluation and |Σ m a| / Σ m|a|.
+fn random_gas_momentum_residual(periodic: bool, seed: u64) -> (Simulation<3>, f64) {
+    let mut rng = common::Rng(seed);
+    let pos = common::random_box::<3>(3000, 1.0, seed + 1);
     let n = pos.len();
     let vel: Vec<Vector<3>> = (0..n)
         .map(|_| Vector::<3>::from_fn(|_, _| rng.uniform() - 0.5))
@@ -22,49 +24,35 @@ fn total_momentum_is_conserved_to_round_off_with_pressure_and_av() {
         sound_speed: SoundSpeed::Uniform { sound_speed: 1.0 },
         alpha: 1.0,
         beta: 2.0,
+        periodic_box: periodic.then(|| (vec![0.0; 3], vec![1.0; 3])),
         ..Default::default()
     };
     let sim = Simulation::new(p, vec![], cfg, Box::new(NoSwitch)).unwrap();
     let p = &sim.particles;
     let total: Vector<3> = (0..n).map(|i| p.acceleration[i] * p.mass[i]).sum();
     let scale: f64 = (0..n).map(|i| p.acceleration[i].norm() * p.mass[i]).sum();
-    eprintln!("|Σ m a| / Σ m|a| = {:.2e}", total.norm() / scale);
+    let residual = total.norm() / scale;
+    (sim, residual)
+}
+
+#[test]
+fn total_momentum_is_conserved_to_round_off_with_pressure_and_av() {
+    let (_, residual) = random_gas_momentum_residual(false, 11);
+    eprintln!("|Σ m a| / Σ m|a| = {residual:.2e}");
     // Round-off: each of ~N·N_neib pair terms carries a relative error ~1e-16.
-    assert!(
-        total.norm() < 1e-12 * scale,
-        "|Σ m a| = {} against Σ m|a| = {scale}",
-        total.norm()
-    );
+    assert!(residual < 1e-12, "|Σ m a| / Σ m|a| = {residual}");
 }
 
 /// The same in a periodic box: pairs that interact across a face (through the minimum image)
 /// must be in both lists with opposite forces, or Σ m a would not vanish.
 #[test]
 fn total_momentum_is_conserved_in_a_periodic_box() {
-    let mut rng = common::Rng(12);
-    let pos = common::random_box::<3>(3000, 1.0, 3);
-    let n = pos.len();
-    let vel: Vec<Vector<3>> = (0..n)
-        .map(|_| Vector::<3>::from_fn(|_, _| rng.uniform() - 0.5))
-        .collect();
-    let mass: Vec<f64> = (0..n).map(|_| 0.5 + rng.uniform()).collect();
-    let p = Particles::new(pos, vel, mass, 0.1).unwrap();
-    let cfg = SimulationConfig {
-        neighbours: 58.0,
-        pressure: true,
-        sound_speed: SoundSpeed::Uniform { sound_speed: 1.0 },
-        alpha: 1.0,
-        beta: 2.0,
-        periodic_box: Some((vec![0.0; 3], vec![1.0; 3])),
-        ..Default::default()
-    };
-    let sim = Simulation::new(p, vec![], cfg, Box::new(NoSwitch)).unwrap();
-    let p = &sim.particles;
-    let total: Vector<3> = (0..n).map(|i| p.acceleration[i] * p.mass[i]).sum();
-    let scale: f64 = (0..n).map(|i| p.acceleration[i].norm() * p.mass[i]).sum();
-    eprintln!("periodic: |Σ m a| / Σ m|a| = {:.2e}", total.norm() / scale);
-    assert!(total.norm() < 1e-12 * scale);
+    let (sim, residual) = random_gas_momentum_residual(true, 12);
+    eprintln!("periodic: |Σ m a| / Σ m|a| = {residual:.2e}");
+    assert!(residual < 1e-12, "|Σ m a| / Σ m|a| = {residual}");
     // Some pairs do interact across the faces (else the test would prove nothing).
+    let p = &sim.particles;
+    let n = p.len();
     let across = (0..n)
         .filter(|&i| {
             sim.neighbour_lists()[i]
