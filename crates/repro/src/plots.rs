@@ -102,10 +102,25 @@ where
         .label_style(("sans-serif", 15))
         .axis_desc_style(("sans-serif", 17))
         .draw()?;
-    for (k, r) in results.iter().enumerate() {
+    // One colour per physical setup (α, switch, gate), in order of first appearance: a run
+    // with pressure takes the colour of the same setup without, and is dashed.
+    let setup_of = |r: &RingCaseResult| {
+        (
+            r.alpha.to_bits(),
+            r.switch.clone(),
+            r.av_only_where_converging,
+        )
+    };
+    let mut setups = Vec::new();
+    for r in results {
+        if !setups.contains(&setup_of(r)) {
+            setups.push(setup_of(r));
+        }
+    }
+    for r in results {
+        let k = setups.iter().position(|s| *s == setup_of(r)).unwrap_or(0);
         let color = PALETTE[k % PALETTE.len()];
         let points = (what.value)(r);
-        // Runs with pressure are dashed, so that a repeated colour stays readable.
         let drawn = if r.pressure {
             chart.draw_series(DashedLineSeries::new(points, 8, 5, color.stroke_width(2)))?
         } else {
