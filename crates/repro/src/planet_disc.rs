@@ -923,7 +923,7 @@ pub fn repro(
         experiment = (exp.experiment.name.clone())
         seed = (seed as i64)
         threads = (threads as i64)
-        git_commit = (runner::git_commit(root))
+        git_commit = (runner::git_commit())
         total_wall_seconds = (start.elapsed().as_secs_f64())
         phases = (sph_core::PhaseSeconds::NAMES.to_vec())
         case_labels = (results.iter().map(|r| r.label.clone()).collect::<Vec<_>>())

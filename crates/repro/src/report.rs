@@ -269,7 +269,7 @@ pub fn run_record(
         scale: opts.scale,
         seed,
         threads,
-        git_commit: runner::git_commit(root),
+        git_commit: runner::git_commit().to_owned(),
         total_wall_seconds: total,
         resumed_cases: Vec::new(),
         resumed_wall_seconds: 0.0,

@@ -131,16 +131,11 @@ pub fn with_threads<T: Send>(
     Ok(pool.install(f))
 }
 
-/// The commit the code was built from, or "unknown".
-pub fn git_commit(root: &Path) -> String {
-    std::process::Command::new("git")
-        .args(["rev-parse", "HEAD"])
-        .current_dir(root)
-        .output()
-        .ok()
-        .filter(|o| o.status.success())
-        .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_owned())
-        .unwrap_or_else(|| "unknown".into())
+/// The commit the running code was built from (HEAD when it was compiled; a build from
+/// uncommitted changes names their parent). Read at build time, so a run that lasts while
+/// HEAD moves still names its own code.
+pub fn git_commit() -> &'static str {
+    env!("SPH_AV_BUILD_COMMIT")
 }
 
 /// What `run.toml` records about a run.

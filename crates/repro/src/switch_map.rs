@@ -304,7 +304,7 @@ pub fn repro(file: &Path, root: &Path, opts: &crate::runner::RunOptions) -> anyh
     let record = toml::toml! {
         experiment = (exp.meta().name.clone())
         seed = (seed as i64)
-        git_commit = (crate::runner::git_commit(root))
+        git_commit = (crate::runner::git_commit())
         total_wall_seconds = (start.elapsed().as_secs_f64())
         experiment_file = text
     };

@@ -790,7 +790,7 @@ pub fn repro(
         experiment = (exp.experiment.name.clone())
         seed = (seed as i64)
         threads = (threads as i64)
-        git_commit = (crate::runner::git_commit(root))
+        git_commit = (crate::runner::git_commit())
         total_wall_seconds = total
         settle_wall_seconds = (res.settle_wall_seconds)
         settle_accreted_particles = (res.settle_accreted as i64)
