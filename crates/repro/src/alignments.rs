@@ -23,7 +23,8 @@ fn run(
     opts: &RunOptions,
 ) -> anyhow::Result<(RingExperiment, Vec<RingCaseResult>, PathBuf)> {
     let (exp, results, out, seed, threads, total) = crate::report::run_ring_file(file, root, opts)?;
-    crate::report::write_run_record(file, root, opts, &exp, seed, threads, total, &results, &out)?;
+    crate::report::run_record(file, root, opts, &exp, seed, threads, total, &results)?
+        .write(&out)?;
     Ok((exp, results, out))
 }
 
@@ -41,10 +42,7 @@ fn run_resuming(
     let mut exp: RingExperiment = config::load_ring(file)?.at_scale(opts.scale);
     crate::runner::select_cases(&mut exp.cases, &opts.cases, file)?;
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
-    let out = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("results").join(&exp.experiment.name));
+    let out = opts.output_dir(root, &exp.experiment.name);
     let mut done = HashMap::new();
     let mut earlier_wall = 0.0;
     for dir in std::iter::once(&out).chain(&opts.merge_from) {

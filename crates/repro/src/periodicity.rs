@@ -17,7 +17,7 @@ use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 use sph_core::gravity::PointMass;
 use sph_core::{Particles, Simulation, SimulationConfig, units};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use switches::SwitchConfig;
 
 /// `[physics]` of the disc run.
@@ -606,10 +606,7 @@ pub fn repro(
         std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
     let exp = PeriodicityExperiment::parse(&text, file)?.at_scale(opts.scale);
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
-    let out: PathBuf = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("results").join(&exp.experiment.name));
+    let out = opts.output_dir(root, &exp.experiment.name);
     std::fs::create_dir_all(&out)?;
     let progress = Progress::new(opts.progress);
     let start = std::time::Instant::now();

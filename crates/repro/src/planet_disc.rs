@@ -18,7 +18,7 @@ use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 use sph_core::gravity::{Motion, PointMass};
 use sph_core::{Particles, Simulation, SimulationConfig, Vector, units};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use switches::SwitchConfig;
 
 /// `[planet]`.
@@ -800,10 +800,7 @@ pub fn repro(
         }
     }
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
-    let out: PathBuf = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("results").join(&exp.experiment.name));
+    let out = opts.output_dir(root, &exp.experiment.name);
     std::fs::create_dir_all(&out)?;
     let progress = Progress::new(opts.progress);
     let start = std::time::Instant::now();

@@ -181,10 +181,7 @@ pub fn run_ring_file(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Res
     let mut exp: RingExperiment = config::load_ring(file)?.at_scale(opts.scale);
     runner::select_cases(&mut exp.cases, &opts.cases, file)?;
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
-    let out: PathBuf = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("results").join(&exp.experiment.name));
+    let out = opts.output_dir(root, &exp.experiment.name);
     std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
     let progress = Progress::new(opts.progress);
     let start = Instant::now();
@@ -222,7 +219,7 @@ pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result
     crate::plots::sigma_max(&results, &out.join("sigma_max"))?;
     crate::plots::profiles(&results, &out.join("profiles"))?;
     crate::plots::variance(&results, &out.join("variance"))?;
-    write_run_record(file, root, opts, &exp, seed, threads, total, &results, &out)?;
+    run_record(file, root, opts, &exp, seed, threads, total, &results)?.write(&out)?;
     Ok(RingOutcome {
         markdown: md,
         results,
@@ -230,24 +227,8 @@ pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result
     })
 }
 
-/// Writes `run.toml`: what ran (file, scale, seed, threads, commit) and how long each case
-/// took, with its work counters and phase timers.
-#[allow(clippy::too_many_arguments)]
-pub fn write_run_record(
-    file: &Path,
-    root: &Path,
-    opts: &RunOptions,
-    exp: &RingExperiment,
-    seed: u64,
-    threads: usize,
-    total: f64,
-    results: &[RingCaseResult],
-    out: &Path,
-) -> anyhow::Result<()> {
-    run_record(file, root, opts, exp, seed, threads, total, results)?.write(out)
-}
-
-/// The record [`write_run_record`] writes.
+/// What `run.toml` records (write it with [`RunRecord::write`]): what ran (file, scale, seed,
+/// threads, commit) and how long each case took, with its work counters and phase timers.
 #[allow(clippy::too_many_arguments)]
 pub fn run_record(
     file: &Path,

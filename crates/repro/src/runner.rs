@@ -28,6 +28,15 @@ pub struct RunOptions {
     pub merge_from: Vec<PathBuf>,
 }
 
+impl RunOptions {
+    /// Where an experiment writes: `--out`, or `results/<name>` under the project root.
+    pub fn output_dir(&self, root: &Path, name: &str) -> PathBuf {
+        self.out
+            .clone()
+            .unwrap_or_else(|| root.join("results").join(name))
+    }
+}
+
 impl Default for RunOptions {
     fn default() -> Self {
         Self {

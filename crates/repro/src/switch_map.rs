@@ -216,10 +216,7 @@ pub fn repro(file: &Path, root: &Path, opts: &crate::runner::RunOptions) -> anyh
     }
     let v = exp.values.at_scale(opts.scale);
     let seed = opts.seed.unwrap_or(v.experiment.seed);
-    let out = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("results").join(&exp.meta().name));
+    let out = opts.output_dir(root, &exp.meta().name);
     std::fs::create_dir_all(&out)?;
     let progress = crate::runner::Progress::new(opts.progress);
     let fig = exp.figure.clone();

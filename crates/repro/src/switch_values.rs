@@ -768,10 +768,7 @@ pub fn repro(
         std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
     let exp = parse(&text, file)?.at_scale(opts.scale);
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
-    let out = opts
-        .out
-        .clone()
-        .unwrap_or_else(|| root.join("results").join(&exp.experiment.name));
+    let out = opts.output_dir(root, &exp.experiment.name);
     std::fs::create_dir_all(&out)?;
     let progress = crate::runner::Progress::new(opts.progress);
     let start = std::time::Instant::now();
