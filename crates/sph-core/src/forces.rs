@@ -70,24 +70,31 @@ pub fn hydro_force<const D: usize>(
         let cj = p.sound_speed[j];
         let approach = vr / r;
         vsig = vsig.max(ci + cj - 3.0 * approach.min(0.0));
-        if vr < 0.0 {
-            let alpha_ij = visc.alpha * 0.5 * (fi + p.av_multiplier[j]);
-            if alpha_ij > 0.0 || visc.beta > 0.0 {
-                let hbar = 0.5 * (hi + hj);
-                let mu = hbar * vr / (r2 + 0.01 * hbar * hbar);
-                let cbar = 0.5 * (ci + cj);
-                let rhobar = 0.5 * (rho_i + rho_j);
-                let pi_ij = (-alpha_ij * cbar * mu + visc.beta * mu * mu) / rhobar;
-                let dw_bar = 0.5 * (dwi + dwj);
-                scalar += pi_ij * dw_bar;
-                heat += 0.5 * p.mass[j] * pi_ij * dw_bar * approach;
-            }
-        }
-        acc -= (p.mass[j] * scalar) * unit;
+        // Π_ij is evaluated for every pair and kept only for approaching ones: whether a
+        // neighbour approaches is a coin toss, and a select costs less than a mispredicted
+        // branch.
+        let alpha_ij = visc.alpha * 0.5 * (fi + p.av_multiplier[j]);
+        let hbar = 0.5 * (hi + hj);
+        let mu = hbar * vr / (r2 + 0.01 * hbar * hbar);
+        let cbar = 0.5 * (ci + cj);
+        let rhobar = 0.5 * (rho_i + rho_j);
+        let pi_ij = (-alpha_ij * cbar * mu + visc.beta * mu * mu) / rhobar;
+        let dw_bar = 0.5 * (dwi + dwj);
+        let viscous = vr < 0.0 && (alpha_ij > 0.0 || visc.beta > 0.0);
+        let m_j = p.mass[j];
+        scalar = select(viscous, scalar + pi_ij * dw_bar, scalar);
+        heat = select(viscous, heat + 0.5 * m_j * pi_ij * dw_bar * approach, heat);
+        acc -= (m_j * scalar) * unit;
     }
     HydroForce {
         acceleration: acc,
         av_heating: heat,
         signal_speed: vsig,
     }
+}
+
+/// `if take_first { a } else { b }` for values already computed: a select, not a jump.
+#[inline(always)]
+fn select(take_first: bool, a: f64, b: f64) -> f64 {
+    f64::from_bits(if take_first { a.to_bits() } else { b.to_bits() })
 }

@@ -592,15 +592,23 @@ impl<const D: usize> Simulation<D> {
             tolerance: cfg.h_tolerance,
             max_iterations: 100,
         };
+        // Each active particle's neighbour list is taken out and reused as a buffer (first
+        // for the density gather's candidates, then for the symmetric list), so that a
+        // substep allocates nothing per particle once the lists have grown.
+        let mut lists: Vec<Vec<u32>> = active
+            .iter()
+            .map(|&i| std::mem::take(&mut self.neighbours[i as usize]))
+            .collect();
         let p = &self.particles;
         let tree = &self.tree;
-        let solved: Vec<_> = active
+        let states: Vec<_> = active
             .par_iter()
+            .zip(lists.par_iter_mut())
             .map_init(
                 || (Vec::new(), Vec::new()),
-                |buf, &i| {
+                |buf, (&i, list)| {
                     let i = i as usize;
-                    density::solve(
+                    let state = density::solve(
                         tree,
                         &domain,
                         &p.position,
@@ -609,20 +617,13 @@ impl<const D: usize> Simulation<D> {
                         p.smoothing_length[i],
                         &params,
                         buf,
-                    )
-                    .map(|s| {
-                        let candidates: Vec<(u32, f64)> = buf
-                            .0
-                            .iter()
-                            .zip(&buf.1)
-                            .map(|(&j, &(r, _))| (j, r))
-                            .collect();
-                        (s, candidates)
-                    })
+                    )?;
+                    list.clear();
+                    list.extend_from_slice(&buf.0);
+                    Ok(state)
                 },
             )
-            .collect::<Result<Vec<_>, _>>()?;
-        let (states, candidates): (Vec<_>, Vec<_>) = solved.into_iter().unzip();
+            .collect::<Result<Vec<_>, SphError>>()?;
         for (&i, s) in active.iter().zip(&states) {
             let i = i as usize;
             let c = cfg.sound_speed.at(&self.particles.position[i]);
@@ -647,27 +648,25 @@ impl<const D: usize> Simulation<D> {
         let p = &self.particles;
         let tree = &self.tree;
         // The density gather already holds every j closer than its search radius R; the
-        // pairs it misses are those beyond R that reach i with their own, larger h_j.
-        let lists: Vec<Vec<u32>> = active
+        // pairs it misses are those beyond R that reach i with their own, larger h_j. (The
+        // distances are those the density solve computed, recomputed from the same
+        // positions rather than stored.)
+        active
             .par_iter()
-            .zip(candidates.par_iter())
+            .zip(lists.par_iter_mut())
             .zip(states.par_iter())
-            .map(|((&i, cand), state)| {
+            .try_for_each(|((&i, list), state)| {
                 let i = i as usize;
+                let xi = p.position[i];
                 let hi = p.smoothing_length[i];
-                let mut out: Vec<u32> = cand
-                    .iter()
-                    .filter(|&&(j, r)| {
-                        j as usize != i && r < 2.0 * hi.max(p.smoothing_length[j as usize])
-                    })
-                    .map(|&(j, _)| j)
-                    .collect();
-                domain.for_images(&p.position[i], 2.0 * tree.h_max(), |image| {
-                    tree.reaching_beyond(image, state.search_radius, &mut out)
-                })?;
-                Ok(out)
-            })
-            .collect::<Result<_, SphError>>()?;
+                list.retain(|&j| {
+                    let r = domain.separation(&p.position[j as usize], &xi).norm();
+                    j as usize != i && r < 2.0 * hi.max(p.smoothing_length[j as usize])
+                });
+                domain.for_images(&xi, 2.0 * tree.h_max(), |image| {
+                    tree.reaching_beyond(image, state.search_radius, list)
+                })
+            })?;
         lap(&mut phases.neighbour_lists);
         let grads: Vec<_> = active
             .par_iter()

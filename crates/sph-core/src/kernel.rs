@@ -45,22 +45,21 @@ impl Kernel {
     }
 
     /// The shape f(q) and its derivative df/dq (unnormalised).
+    ///
+    /// Every branch is evaluated and the answer selected, not branched to: whether a
+    /// neighbour lies inside q = 1 is a coin toss the processor cannot predict, and a
+    /// mispredicted branch costs more than the few multiplications of the other piece.
     #[inline]
     pub fn shape(self, q: f64, dim: usize) -> (f64, f64) {
-        if q >= SUPPORT {
-            return (0.0, 0.0);
-        }
-        match self {
+        let (f, df) = match self {
             Kernel::CubicSpline => {
-                if q < 1.0 {
-                    (
-                        1.0 - 1.5 * q * q + 0.75 * q * q * q,
-                        -3.0 * q + 2.25 * q * q,
-                    )
-                } else {
-                    let t = 2.0 - q;
-                    (0.25 * t * t * t, -0.75 * t * t)
-                }
+                let inner = (
+                    1.0 - 1.5 * q * q + 0.75 * q * q * q,
+                    -3.0 * q + 2.25 * q * q,
+                );
+                let t = 2.0 - q;
+                let outer = (0.25 * t * t * t, -0.75 * t * t);
+                select(q < 1.0, inner, outer)
             }
             Kernel::WendlandC2 => {
                 let u = 0.5 * q;
@@ -90,7 +89,8 @@ impl Kernel {
                     )
                 }
             }
-        }
+        };
+        select(q >= SUPPORT, (0.0, 0.0), (f, df))
     }
 
     /// W(r, h) in `D` dimensions.
@@ -170,6 +170,13 @@ impl<const D: usize> ScaledKernel<D> {
             -self.dw_scale * (D as f64 * f + q * df),
         )
     }
+}
+
+/// `if take_first { a } else { b }` for values already computed: a select, not a jump.
+#[inline(always)]
+fn select(take_first: bool, a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+    let pick = |x: f64, y: f64| f64::from_bits(if take_first { x.to_bits() } else { y.to_bits() });
+    (pick(a.0, b.0), pick(a.1, b.1))
 }
 
 /// Volume of the unit ball in `dim` dimensions (2, π, 4π/3).

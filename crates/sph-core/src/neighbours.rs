@@ -165,6 +165,20 @@ impl<const D: usize> Tree<D> {
         }
     }
 
+    /// Appends, in slot order, the particles of leaf `node` for which `keep(slot)` holds.
+    /// Every slot is written and the length advanced by the test's outcome, so that a test
+    /// that passes for a third of the particles at random costs no mispredicted branches.
+    #[inline]
+    fn push_leaf(&self, node: &Node<D>, out: &mut Vec<u32>, keep: impl Fn(usize) -> bool) {
+        let mut kept = [0u32; LEAF_SIZE];
+        let mut len = 0;
+        for k in node.start as usize..node.end as usize {
+            kept[len] = self.order[k];
+            len += usize::from(keep(k));
+        }
+        out.extend_from_slice(&kept[..len]);
+    }
+
     fn outside_reach(node: &Node<D>, x: &Vector<D>) -> bool {
         (0..D).any(|a| x[a] < node.reach_lo[a] || x[a] > node.reach_hi[a])
     }
@@ -193,6 +207,7 @@ impl<const D: usize> Tree<D> {
         let nodes_ok = links.iter().all(|l| {
             l[0] <= l[1]
                 && l[1] as usize <= n
+                && (l[2] != 0 || (l[1] - l[0]) as usize <= LEAF_SIZE)
                 && (l[2] as usize) < links.len().max(1)
                 && (l[3] as usize) < links.len().max(1)
         });
@@ -276,11 +291,9 @@ impl<const D: usize> Tree<D> {
                 continue;
             }
             if node.left == 0 {
-                for k in node.start as usize..node.end as usize {
-                    if (self.sorted_position[k] - x).norm_squared() < r2 {
-                        out.push(self.order[k]);
-                    }
-                }
+                self.push_leaf(node, out, |k| {
+                    (self.sorted_position[k] - x).norm_squared() < r2
+                });
             } else {
                 // Right pushed first so the left subtree is visited first.
                 stack[top] = node.right;
@@ -307,13 +320,11 @@ impl<const D: usize> Tree<D> {
                 continue;
             }
             if node.left == 0 {
-                for k in node.start as usize..node.end as usize {
+                self.push_leaf(node, out, |k| {
                     let d2 = (self.sorted_position[k] - x).norm_squared();
                     let reach = 2.0 * self.sorted_h[k];
-                    if d2 >= r2_min && d2 < reach * reach {
-                        out.push(self.order[k]);
-                    }
-                }
+                    d2 >= r2_min && d2 < reach * reach
+                });
             } else {
                 stack[top] = node.right;
                 stack[top + 1] = node.left;
