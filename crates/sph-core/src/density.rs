@@ -39,9 +39,24 @@ pub struct DensityParams {
 /// and gathered again only if h grows past it.
 const SEARCH_MARGIN: f64 = 1.1;
 
+/// The radius of the first gather for a particle whose smoothing length is `h`.
+pub fn search_radius(h: f64) -> f64 {
+    2.0 * SEARCH_MARGIN * h
+}
+
+/// Leaves of the tree found once for a group of neighbouring particles
+/// ([`Tree::leaves_near`]), complete for gathers of radius up to `radius` about any of
+/// them in open space.
+#[derive(Debug, Clone, Copy)]
+pub struct NearLeaves<'a> {
+    pub leaves: &'a [u32],
+    pub radius: f64,
+}
+
 /// Solves for h_i, ρ_i and Ω_i of particle `i`, starting from `h_guess`. On return
 /// `scratch` holds the last gather: the candidates' indices (i included) and their
-/// (distance, mass).
+/// (distance, mass). A gather that `near` covers is served from it (the same candidates
+/// in the same order as a walk of the tree).
 #[allow(clippy::too_many_arguments)]
 pub fn solve<const D: usize>(
     tree: &Tree<D>,
@@ -51,6 +66,7 @@ pub fn solve<const D: usize>(
     i: usize,
     h_guess: f64,
     params: &DensityParams,
+    near: Option<NearLeaves<'_>>,
     scratch: &mut (Vec<u32>, Vec<(f64, f64)>),
 ) -> Result<DensityState, SphError> {
     let x = position[i];
@@ -61,9 +77,14 @@ pub fn solve<const D: usize>(
     let mut iterations = 0;
     let (indices, candidates) = scratch;
     'search: loop {
-        let radius = 2.0 * SEARCH_MARGIN * h;
+        let radius = search_radius(h);
         indices.clear();
-        domain.for_images(&x, radius, |image| tree.gather(image, radius, indices))?;
+        match near {
+            Some(near) if domain.period.is_none() && radius <= near.radius => {
+                tree.gather_among(near.leaves, &x, radius, indices)
+            }
+            _ => domain.for_images(&x, radius, |image| tree.gather(image, radius, indices))?,
+        }
         candidates.clear();
         candidates.extend(indices.iter().map(|&p| {
             let j = p as usize;

@@ -23,7 +23,8 @@ pub struct Gradients<const D: usize> {
     pub acceleration_exact: Matrix<D>,
 }
 
-/// Computes the gradients of particle `i` over `neighbours` (i excluded).
+/// Computes the gradients of particle `i` over `neighbours` (i excluded); the linearly
+/// exact ones only if `exact` (zeros otherwise).
 pub fn velocity_gradients<const D: usize>(
     kernel: Kernel,
     domain: &Domain<D>,
@@ -31,6 +32,7 @@ pub fn velocity_gradients<const D: usize>(
     velocity: &[Vector<D>],
     i: usize,
     neighbours: &[u32],
+    exact: bool,
 ) -> Gradients<D> {
     let xi = p.position[i];
     let vi = velocity[i];
@@ -55,6 +57,9 @@ pub fn velocity_gradients<const D: usize>(
         if dw_bar != 0.0 {
             g += (p.mass[j] / p.density[j] * dw_bar) * vji * unit.transpose();
         }
+        if !exact {
+            continue;
+        }
         let dw_i = kernel_i.derivative(r);
         if dw_i != 0.0 {
             let grad = (p.mass[j] * dw_i) * unit;
@@ -63,7 +68,8 @@ pub fn velocity_gradients<const D: usize>(
             t += (-rij) * grad.transpose();
         }
     }
-    let (exact, acceleration_exact) = match t.try_inverse() {
+    let inverse = if exact { t.try_inverse() } else { None };
+    let (exact, acceleration_exact) = match inverse {
         Some(tinv) => (dv * tinv, da * tinv),
         None => (Matrix::zeros(), Matrix::zeros()),
     };

@@ -242,6 +242,69 @@ pub(crate) fn domain_of<const D: usize>(config: &SimulationConfig) -> Result<Dom
     )
 }
 
+/// Active particles grouped by the tree leaf that holds them, so that one walk of the tree
+/// serves every member of a group (the members are neighbours in space).
+struct LeafGroups {
+    /// Per group, the positions in `active` of its members.
+    members: Vec<Vec<usize>>,
+    /// Per position in `active`, its group; empty when grouping is off.
+    group_of: Vec<u32>,
+}
+
+impl LeafGroups {
+    /// Groups `active` by leaf; no groups when `enabled` is false (periodic boxes, whose
+    /// searches repeat about images of each particle).
+    fn new<const D: usize>(tree: &Tree<D>, active: &[u32], enabled: bool) -> Self {
+        if !enabled {
+            return Self {
+                members: Vec::new(),
+                group_of: Vec::new(),
+            };
+        }
+        let mut keyed: Vec<(u32, usize)> = active
+            .iter()
+            .enumerate()
+            .map(|(k, &i)| (tree.leaf_of(i as usize), k))
+            .collect();
+        keyed.sort_unstable();
+        let mut group_of = vec![0u32; active.len()];
+        let members: Vec<Vec<usize>> = keyed
+            .chunk_by(|a, b| a.0 == b.0)
+            .enumerate()
+            .map(|(g, run)| {
+                run.iter()
+                    .map(|&(_, k)| {
+                        group_of[k] = g as u32;
+                        k
+                    })
+                    .collect()
+            })
+            .collect();
+        Self { members, group_of }
+    }
+
+    /// The group of the particle at position `k` in `active`.
+    fn of(&self, k: usize) -> Option<usize> {
+        self.group_of.get(k).map(|&g| g as usize)
+    }
+
+    /// `f(members)` for every group, in parallel, in group order.
+    fn map<T: Send>(&self, f: impl Fn(&[usize]) -> T + Sync + Send) -> Vec<T> {
+        self.members.par_iter().map(|m| f(m)).collect()
+    }
+}
+
+/// The smallest box holding every point.
+fn bounding_box<const D: usize>(points: impl Iterator<Item = Vector<D>>) -> (Vector<D>, Vector<D>) {
+    points.fold(
+        (
+            Vector::<D>::repeat(f64::INFINITY),
+            Vector::<D>::repeat(f64::NEG_INFINITY),
+        ),
+        |(lo, hi), x| (lo.inf(&x), hi.sup(&x)),
+    )
+}
+
 /// A running simulation.
 pub struct Simulation<const D: usize> {
     pub particles: Particles<D>,
@@ -296,7 +359,7 @@ impl<const D: usize> Simulation<D> {
             domain,
         };
         let all: Vec<u32> = (0..n as u32).collect();
-        let dt = sim.compute(&all, &vec![0.0; n])?;
+        let dt = sim.compute(&all, &vec![0.0; n], false)?;
         let (all, dt) = sim.accrete_among(all, dt);
         sim.assign_levels(&all, &dt, true)?;
         for &i in &all {
@@ -414,7 +477,7 @@ impl<const D: usize> Simulation<D> {
                 .iter()
                 .map(|&i| self.step_ticks(self.level[i as usize]) as f64 * tl)
                 .collect();
-            let new_dt = self.compute(&active, &dts)?;
+            let new_dt = self.compute(&active, &dts, false)?;
             // Closing kick with the new acceleration.
             for (k, &i) in active.iter().enumerate() {
                 let i = i as usize;
@@ -551,7 +614,14 @@ impl<const D: usize> Simulation<D> {
 
     /// Recomputes h, ρ, ∇v, the switch and accelerations of the active particles, using the
     /// predicted velocities; returns their desired time steps.
-    fn compute(&mut self, active: &[u32], dt: &[f64]) -> Result<Vec<f64>, SphError> {
+    /// The linearly exact gradients are computed if `exact_gradients` or the switch asks.
+    fn compute(
+        &mut self,
+        active: &[u32],
+        dt: &[f64],
+        exact_gradients: bool,
+    ) -> Result<Vec<f64>, SphError> {
+        let exact_gradients = exact_gradients || self.switch.needs_exact_gradients();
         let cfg = self.config.clone();
         let domain = self.domain;
         let n = self.particles.len();
@@ -601,12 +671,26 @@ impl<const D: usize> Simulation<D> {
             .collect();
         let p = &self.particles;
         let tree = &self.tree;
+        // In open space the tree is walked once per leaf's group of active particles, not
+        // once per particle (the same candidates, in the same order; see `Tree::gather_among`).
+        let groups = LeafGroups::new(tree, active, domain.period.is_none());
+        let near: Vec<(Vec<u32>, f64)> = groups.map(|members| {
+            let (lo, hi) = bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
+            let radius = members
+                .iter()
+                .map(|&k| density::search_radius(p.smoothing_length[active[k] as usize]))
+                .fold(0.0, f64::max);
+            let mut leaves = Vec::new();
+            tree.leaves_near(&lo, &hi, radius, &mut leaves);
+            (leaves, radius)
+        });
         let states: Vec<_> = active
             .par_iter()
+            .enumerate()
             .zip(lists.par_iter_mut())
             .map_init(
                 || (Vec::new(), Vec::new()),
-                |buf, (&i, list)| {
+                |buf, ((k, &i), list)| {
                     let i = i as usize;
                     let state = density::solve(
                         tree,
@@ -616,6 +700,10 @@ impl<const D: usize> Simulation<D> {
                         i,
                         p.smoothing_length[i],
                         &params,
+                        groups.of(k).map(|g| density::NearLeaves {
+                            leaves: &near[g].0,
+                            radius: near[g].1,
+                        }),
                         buf,
                     )?;
                     list.clear();
@@ -651,11 +739,21 @@ impl<const D: usize> Simulation<D> {
         // pairs it misses are those beyond R that reach i with their own, larger h_j. (The
         // distances are those the density solve computed, recomputed from the same
         // positions rather than stored.)
+        let reaching: Vec<Vec<u32>> = groups.map(|members| {
+            let (lo, hi) = bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
+            let radius = members
+                .iter()
+                .map(|&k| states[k].search_radius)
+                .fold(f64::INFINITY, f64::min);
+            let mut leaves = Vec::new();
+            tree.leaves_reaching(&lo, &hi, radius, &mut leaves);
+            leaves
+        });
         active
             .par_iter()
+            .enumerate()
             .zip(lists.par_iter_mut())
-            .zip(states.par_iter())
-            .try_for_each(|((&i, list), state)| {
+            .try_for_each(|((k, &i), list)| {
                 let i = i as usize;
                 let xi = p.position[i];
                 let hi = p.smoothing_length[i];
@@ -663,16 +761,31 @@ impl<const D: usize> Simulation<D> {
                     let r = domain.separation(&p.position[j as usize], &xi).norm();
                     j as usize != i && r < 2.0 * hi.max(p.smoothing_length[j as usize])
                 });
-                domain.for_images(&xi, 2.0 * tree.h_max(), |image| {
-                    tree.reaching_beyond(image, state.search_radius, list)
-                })
+                let radius = states[k].search_radius;
+                match groups.of(k) {
+                    Some(g) => {
+                        tree.reaching_beyond_among(&reaching[g], &xi, radius, list);
+                        Ok(())
+                    }
+                    None => domain.for_images(&xi, 2.0 * tree.h_max(), |image| {
+                        tree.reaching_beyond(image, radius, list)
+                    }),
+                }
             })?;
         lap(&mut phases.neighbour_lists);
         let grads: Vec<_> = active
             .par_iter()
             .zip(lists.par_iter())
             .map(|(&i, list)| {
-                gradients::velocity_gradients(cfg.kernel, &domain, p, &velocity, i as usize, list)
+                gradients::velocity_gradients(
+                    cfg.kernel,
+                    &domain,
+                    p,
+                    &velocity,
+                    i as usize,
+                    list,
+                    exact_gradients,
+                )
             })
             .collect();
         for ((&i, list), g) in active.iter().zip(lists).zip(grads) {
@@ -791,12 +904,13 @@ impl<const D: usize> Simulation<D> {
     /// Recomputes h, ρ, the gradients, the switch and the accelerations of every particle at
     /// the current (synchronised) time without moving anything, so that a snapshot's
     /// gradients of the acceleration are those of the current accelerations. For measuring
-    /// switch values on a snapshot; time steps and levels are left as they are.
+    /// switch values on a snapshot; time steps and levels are left as they are. Every
+    /// gradient estimate is computed, whatever the switch needs.
     pub fn refresh(&mut self) -> Result<(), SphError> {
         let n = self.particles.len();
         let all: Vec<u32> = (0..n as u32).collect();
         self.predicted = self.particles.velocity.clone();
-        self.compute(&all, &vec![0.0; n])?;
+        self.compute(&all, &vec![0.0; n], true)?;
         Ok(())
     }
 

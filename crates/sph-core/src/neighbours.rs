@@ -41,6 +41,8 @@ pub struct Tree<const D: usize> {
     /// from contiguous memory.
     sorted_position: Vec<Vector<D>>,
     sorted_h: Vec<f64>,
+    /// The leaf node holding each particle (indexed by particle).
+    leaf_of: Vec<u32>,
 }
 
 impl<const D: usize> Tree<D> {
@@ -52,9 +54,11 @@ impl<const D: usize> Tree<D> {
             order: (0..n as u32).collect(),
             sorted_position: Vec::new(),
             sorted_h: Vec::new(),
+            leaf_of: Vec::new(),
         };
         if n > 0 {
             tree.build_node(position, 0, n);
+            tree.index_leaves();
             tree.sorted_position = tree.order.iter().map(|&p| position[p as usize]).collect();
             tree.refresh_h_max(smoothing_length);
         }
@@ -97,6 +101,24 @@ impl<const D: usize> Tree<D> {
             self.nodes[id as usize].right = right;
         }
         id
+    }
+
+    /// Fills `leaf_of` from the topology.
+    fn index_leaves(&mut self) {
+        self.leaf_of = vec![0; self.order.len()];
+        for (id, node) in self.nodes.iter().enumerate() {
+            if node.left == 0 {
+                for k in node.start as usize..node.end as usize {
+                    self.leaf_of[self.order[k] as usize] = id as u32;
+                }
+            }
+        }
+    }
+
+    /// The leaf node that holds particle `i` (its identity as a group of neighbours in
+    /// space, for [`Tree::leaves_near`] and [`Tree::leaves_reaching`]).
+    pub fn leaf_of(&self, i: usize) -> u32 {
+        self.leaf_of[i]
     }
 
     /// Recomputes every node's bounding box from the current positions and its largest
@@ -234,8 +256,10 @@ impl<const D: usize> Tree<D> {
             order,
             sorted_position: Vec::new(),
             sorted_h: Vec::new(),
+            leaf_of: Vec::new(),
         };
         if !tree.nodes.is_empty() {
+            tree.index_leaves();
             tree.refit(position, smoothing_length);
         }
         Some(tree)
@@ -330,6 +354,107 @@ impl<const D: usize> Tree<D> {
                 stack[top + 1] = node.left;
                 top += 2;
             }
+        }
+    }
+
+    /// Squared distance between two boxes, summed over axes in the same order as
+    /// [`Tree::box_distance_sq`], so that it is never larger than the distance from the node
+    /// to a point of the box `[lo, hi]`.
+    fn box_box_distance_sq(node: &Node<D>, lo: &Vector<D>, hi: &Vector<D>) -> f64 {
+        let mut d2 = 0.0;
+        for a in 0..D {
+            let d = (node.lo[a] - hi[a]).max(0.0).max(lo[a] - node.hi[a]);
+            d2 += d * d;
+        }
+        d2
+    }
+
+    /// Appends to `leaves`, in slot order, every leaf that [`Tree::gather`] of radius at
+    /// most `radius` about some point of the box `[lo, hi]` would open: one walk for a group
+    /// of neighbouring query points, which [`Tree::gather_among`] then serves one by one.
+    pub fn leaves_near(&self, lo: &Vector<D>, hi: &Vector<D>, radius: f64, leaves: &mut Vec<u32>) {
+        self.walk_leaves(leaves, |node| {
+            Self::box_box_distance_sq(node, lo, hi) < radius * radius
+        });
+    }
+
+    /// Appends to `leaves`, in slot order, every leaf that [`Tree::reaching_beyond`] with a
+    /// radius of at least `radius` about some point of the box `[lo, hi]` would open.
+    pub fn leaves_reaching(
+        &self,
+        lo: &Vector<D>,
+        hi: &Vector<D>,
+        radius: f64,
+        leaves: &mut Vec<u32>,
+    ) {
+        self.walk_leaves(leaves, |node| {
+            2.0 * node.h_max > radius
+                && (0..D).all(|a| hi[a] >= node.reach_lo[a] && lo[a] <= node.reach_hi[a])
+        });
+    }
+
+    /// Depth-first, left first, opening the nodes for which `open` holds.
+    fn walk_leaves(&self, leaves: &mut Vec<u32>, open: impl Fn(&Node<D>) -> bool) {
+        if self.nodes.is_empty() {
+            return;
+        }
+        let mut stack = [0u32; 128];
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let id = stack[top];
+            let node = &self.nodes[id as usize];
+            if !open(node) {
+                continue;
+            }
+            if node.left == 0 {
+                leaves.push(id);
+            } else {
+                stack[top] = node.right;
+                stack[top + 1] = node.left;
+                top += 2;
+            }
+        }
+    }
+
+    /// The same particles, in the same order, as [`Tree::gather`]`(x, radius, out)`, found
+    /// among `leaves` from [`Tree::leaves_near`] for a box holding `x` and a radius of at
+    /// least `radius`. Each leaf passes the test `gather` applies to it (every ancestor of
+    /// a leaf passes whatever the leaf passes), then each particle the same distance test.
+    pub fn gather_among(&self, leaves: &[u32], x: &Vector<D>, radius: f64, out: &mut Vec<u32>) {
+        let r2 = radius * radius;
+        for &id in leaves {
+            let node = &self.nodes[id as usize];
+            if Self::box_distance_sq(node, x) >= r2 {
+                continue;
+            }
+            self.push_leaf(node, out, |k| {
+                (self.sorted_position[k] - x).norm_squared() < r2
+            });
+        }
+    }
+
+    /// The same particles, in the same order, as [`Tree::reaching_beyond`]`(x, radius, out)`,
+    /// found among `leaves` from [`Tree::leaves_reaching`] for a box holding `x` and a
+    /// radius of at most `radius`.
+    pub fn reaching_beyond_among(
+        &self,
+        leaves: &[u32],
+        x: &Vector<D>,
+        radius: f64,
+        out: &mut Vec<u32>,
+    ) {
+        let r2_min = radius * radius;
+        for &id in leaves {
+            let node = &self.nodes[id as usize];
+            if 2.0 * node.h_max <= radius || Self::outside_reach(node, x) {
+                continue;
+            }
+            self.push_leaf(node, out, |k| {
+                let d2 = (self.sorted_position[k] - x).norm_squared();
+                let reach = 2.0 * self.sorted_h[k];
+                d2 >= r2_min && d2 < reach * reach
+            });
         }
     }
 

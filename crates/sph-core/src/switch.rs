@@ -52,6 +52,14 @@ pub trait ViscositySwitch<const D: usize>: Send + Sync {
         }
     }
 
+    /// Whether the switch reads the linearly exact gradients (`velocity_gradient_exact`,
+    /// `acceleration_gradient_exact`). They cost as much again as the kernel estimate, so
+    /// the engine computes them only for a switch that asks (and in
+    /// [`crate::Simulation::refresh`]); otherwise they hold zeros.
+    fn needs_exact_gradients(&self) -> bool {
+        false
+    }
+
     /// Returns the multiplier f_i for each active particle `active[k]`, whose current time
     /// step is `dt[k]` (for switches that integrate a state in time).
     fn update(&mut self, ctx: &SwitchContext<'_, D>, active: &[u32], dt: &[f64]) -> Vec<f64>;

@@ -17,7 +17,10 @@ fn run<const D: usize>(pos: Vec<Vector<D>>, a: Matrix<D>, h0: f64) -> Simulation
         beta: 0.0,
         ..Default::default()
     };
-    Simulation::new(p, vec![], cfg, Box::new(NoSwitch)).unwrap()
+    let mut sim = Simulation::new(p, vec![], cfg, Box::new(NoSwitch)).unwrap();
+    // NoSwitch does not read the linearly exact estimates; a refresh computes them all.
+    sim.refresh().unwrap();
+    sim
 }
 
 fn interior<const D: usize>(x: &Vector<D>, lo: f64, hi: f64) -> bool {

@@ -132,6 +132,9 @@ impl<const D: usize> ViscositySwitch<D> for CullenDehnen {
     fn name(&self) -> &str {
         "CD10"
     }
+    fn needs_exact_gradients(&self) -> bool {
+        true
+    }
     fn init(&mut self, n: usize) {
         self.alpha = vec![self.params.alpha_min; n];
         self.alpha_loc = vec![0.0; n];

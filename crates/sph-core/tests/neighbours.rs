@@ -1,0 +1,90 @@
+//! The grouped queries of the tree (one walk per leaf, then a scan per particle) return the
+//! same particles in the same order as the per-particle walks they replace, so that every
+//! neighbour sum is unchanged: on random particles whose smoothing lengths vary 10x, in 2D
+//! and 3D, freshly built and after the particles moved and the tree was refitted.
+mod common;
+use sph_core::Vector;
+use sph_core::neighbours::Tree;
+
+fn groups_by_leaf<const D: usize>(tree: &Tree<D>, n: usize) -> Vec<Vec<usize>> {
+    let mut by_leaf = std::collections::BTreeMap::<u32, Vec<usize>>::new();
+    for i in 0..n {
+        by_leaf.entry(tree.leaf_of(i)).or_default().push(i);
+    }
+    by_leaf.into_values().collect()
+}
+
+fn bounding_box<const D: usize>(x: &[Vector<D>], members: &[usize]) -> (Vector<D>, Vector<D>) {
+    let mut lo = Vector::<D>::repeat(f64::INFINITY);
+    let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
+    for &i in members {
+        lo = lo.inf(&x[i]);
+        hi = hi.sup(&x[i]);
+    }
+    (lo, hi)
+}
+
+/// Every particle's grouped gather and reaching query against the per-particle walks;
+/// returns the number of (particle, query) results that were not empty.
+fn check<const D: usize>(tree: &Tree<D>, x: &[Vector<D>], h: &[f64]) -> usize {
+    let mut nonempty = 0;
+    for members in groups_by_leaf(tree, x.len()) {
+        let (lo, hi) = bounding_box(x, &members);
+        let radius = |i: usize| 2.2 * h[i];
+        let r_max = members.iter().map(|&i| radius(i)).fold(0.0, f64::max);
+        let r_min = members
+            .iter()
+            .map(|&i| radius(i))
+            .fold(f64::INFINITY, f64::min);
+        let (mut near, mut reaching) = (Vec::new(), Vec::new());
+        tree.leaves_near(&lo, &hi, r_max, &mut near);
+        tree.leaves_reaching(&lo, &hi, r_min, &mut reaching);
+        for &i in &members {
+            let (mut walked, mut grouped) = (Vec::new(), Vec::new());
+            tree.gather(&x[i], radius(i), &mut walked);
+            tree.gather_among(&near, &x[i], radius(i), &mut grouped);
+            assert_eq!(walked, grouped, "gather of particle {i}");
+            nonempty += usize::from(!walked.is_empty());
+            let (mut walked, mut grouped) = (Vec::new(), Vec::new());
+            tree.reaching_beyond(&x[i], radius(i), &mut walked);
+            tree.reaching_beyond_among(&reaching, &x[i], radius(i), &mut grouped);
+            assert_eq!(walked, grouped, "reaching query of particle {i}");
+            nonempty += usize::from(!walked.is_empty());
+        }
+    }
+    nonempty
+}
+
+fn grouped_queries_equal_walks<const D: usize>(n: usize, seed: u64) {
+    let mut rng = common::Rng(seed);
+    let mut x = common::random_box::<D>(n, 1.0, seed);
+    // h from 0.02 to 0.2, log-uniform: many pairs reach each other only one way.
+    let h: Vec<f64> = (0..n).map(|_| 0.02 * 10f64.powf(rng.uniform())).collect();
+    let mut tree = Tree::build(&x, &h);
+    let fresh = check(&tree, &x, &h);
+    // Every particle moves by up to 0.05 and the tree is refitted, not rebuilt: its boxes
+    // now overlap.
+    for xi in x.iter_mut() {
+        for a in 0..D {
+            xi[a] += 0.1 * (rng.uniform() - 0.5);
+        }
+    }
+    tree.refit(&x, &h);
+    let moved = check(&tree, &x, &h);
+    // Both kinds of query found something for most particles: the comparison is not of
+    // empty lists.
+    assert!(
+        fresh > n && moved > n,
+        "{fresh} and {moved} non-empty results"
+    );
+}
+
+#[test]
+fn grouped_queries_equal_per_particle_walks_2d() {
+    grouped_queries_equal_walks::<2>(3000, 11);
+}
+
+#[test]
+fn grouped_queries_equal_per_particle_walks_3d() {
+    grouped_queries_equal_walks::<3>(3000, 12);
+}
