@@ -11,7 +11,7 @@
 use crate::Vector;
 use crate::boundary::Domain;
 use crate::kernel::Kernel;
-use crate::particles::Particles;
+use crate::particles::NeighbourView;
 
 /// AV parameters.
 #[derive(Debug, Clone, Copy)]
@@ -34,17 +34,17 @@ pub fn hydro_force<const D: usize>(
     kernel: Kernel,
     visc: &Viscosity,
     domain: &Domain<D>,
-    p: &Particles<D>,
-    velocity: &[Vector<D>],
+    view: &NeighbourView<'_, D>,
     i: usize,
     neighbours: &[u32],
 ) -> HydroForce<D> {
+    let (p, velocity) = (view.particles, view.velocity);
     let xi = p.position[i];
     let vi = velocity[i];
     let hi = p.smoothing_length[i];
     let rho_i = p.density[i];
     let ci = p.sound_speed[i];
-    let pi_term = p.pressure[i] / (p.omega[i] * rho_i * rho_i);
+    let pi_term = view.pressure_term[i];
     let fi = p.av_multiplier[i];
     let kernel_i = crate::kernel::ScaledKernel::<D>::new(kernel, hi);
     let mut acc = Vector::<D>::zeros();
@@ -63,7 +63,7 @@ pub fn hydro_force<const D: usize>(
         let dwi = kernel_i.derivative(r);
         let dwj = kernel.derivative::<D>(r, hj);
         let rho_j = p.density[j];
-        let pj_term = p.pressure[j] / (p.omega[j] * rho_j * rho_j);
+        let pj_term = view.pressure_term[j];
         let mut scalar = pi_term * dwi + pj_term * dwj;
         let vij = vi - velocity[j];
         let vr = vij.dot(&rij);

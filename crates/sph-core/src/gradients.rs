@@ -10,10 +10,10 @@
 //!   It is exact for any linear velocity field. The same operator on the accelerations gives
 //!   ∇a, from which d(∇·v)/dt = tr(∇a) − tr(V²).
 
+use crate::Matrix;
 use crate::boundary::Domain;
 use crate::kernel::Kernel;
-use crate::particles::Particles;
-use crate::{Matrix, Vector};
+use crate::particles::NeighbourView;
 
 /// Both gradient estimates of one particle, and of its acceleration.
 #[derive(Debug, Clone, Copy)]
@@ -28,12 +28,12 @@ pub struct Gradients<const D: usize> {
 pub fn velocity_gradients<const D: usize>(
     kernel: Kernel,
     domain: &Domain<D>,
-    p: &Particles<D>,
-    velocity: &[Vector<D>],
+    view: &NeighbourView<'_, D>,
     i: usize,
     neighbours: &[u32],
     exact: bool,
 ) -> Gradients<D> {
+    let (p, velocity) = (view.particles, view.velocity);
     let xi = p.position[i];
     let vi = velocity[i];
     let ai = p.acceleration[i];
@@ -55,7 +55,7 @@ pub fn velocity_gradients<const D: usize>(
         let hbar = 0.5 * (hi + p.smoothing_length[j]);
         let dw_bar = kernel.derivative::<D>(r, hbar);
         if dw_bar != 0.0 {
-            g += (p.mass[j] / p.density[j] * dw_bar) * vji * unit.transpose();
+            g += (view.volume[j] * dw_bar) * vji * unit.transpose();
         }
         if !exact {
             continue;

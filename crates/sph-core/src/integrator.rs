@@ -27,7 +27,7 @@ use crate::gradients;
 use crate::gravity::PointMass;
 use crate::kernel::{Kernel, eta_for_neighbours};
 use crate::neighbours::Tree;
-use crate::particles::{Particles, divergence, retain_by};
+use crate::particles::{self, NeighbourView, Particles, divergence, retain_by};
 use crate::switch::{SwitchContext, ViscositySwitch};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -773,6 +773,13 @@ impl<const D: usize> Simulation<D> {
                 }
             })?;
         lap(&mut phases.neighbour_lists);
+        let volume = particles::volumes(p);
+        let view = NeighbourView {
+            particles: p,
+            velocity: &velocity,
+            volume: &volume,
+            pressure_term: &[],
+        };
         let grads: Vec<_> = active
             .par_iter()
             .zip(lists.par_iter())
@@ -780,8 +787,7 @@ impl<const D: usize> Simulation<D> {
                 gradients::velocity_gradients(
                     cfg.kernel,
                     &domain,
-                    p,
-                    &velocity,
+                    &view,
                     i as usize,
                     list,
                     exact_gradients,
@@ -820,6 +826,13 @@ impl<const D: usize> Simulation<D> {
             beta: cfg.beta,
         };
         let p = &self.particles;
+        let pressure_term = particles::pressure_terms(p);
+        let view = NeighbourView {
+            particles: p,
+            velocity: &velocity,
+            volume: &volume,
+            pressure_term: &pressure_term,
+        };
         let neighbours = &self.neighbours;
         let t = self.time();
         let masses: Vec<(PointMass, Vector<D>)> = self
@@ -831,15 +844,8 @@ impl<const D: usize> Simulation<D> {
             .par_iter()
             .map(|&i| {
                 let i = i as usize;
-                let mut f = forces::hydro_force(
-                    cfg.kernel,
-                    &visc,
-                    &domain,
-                    p,
-                    &velocity,
-                    i,
-                    &neighbours[i],
-                );
+                let mut f =
+                    forces::hydro_force(cfg.kernel, &visc, &domain, &view, i, &neighbours[i]);
                 let x = p.position[i];
                 let mut omega2 = 0.0;
                 for (m, at) in &masses {

@@ -150,6 +150,41 @@ pub fn spatial_order<const D: usize>(position: &[Vector<D>]) -> Vec<usize> {
         .collect()
 }
 
+/// What the neighbour sums read of every particle: the state, the velocities predicted to
+/// the current time, and the per-particle factors of the pair terms, computed once per
+/// substep rather than once per pair (the same expressions, so the same bits).
+#[derive(Clone, Copy)]
+pub struct NeighbourView<'a, const D: usize> {
+    pub particles: &'a Particles<D>,
+    pub velocity: &'a [Vector<D>],
+    /// m_j/ρ_j.
+    pub volume: &'a [f64],
+    /// P_j/(Ω_j ρ_j²).
+    pub pressure_term: &'a [f64],
+}
+
+/// m_j/ρ_j of every particle (see [`NeighbourView::volume`]).
+pub fn volumes<const D: usize>(p: &Particles<D>) -> Vec<f64> {
+    use rayon::prelude::*;
+    p.mass
+        .par_iter()
+        .zip(p.density.par_iter())
+        .map(|(&m, &rho)| m / rho)
+        .collect()
+}
+
+/// P_j/(Ω_j ρ_j²) of every particle (see [`NeighbourView::pressure_term`]).
+pub fn pressure_terms<const D: usize>(p: &Particles<D>) -> Vec<f64> {
+    use rayon::prelude::*;
+    (0..p.len())
+        .into_par_iter()
+        .map(|j| {
+            let rho = p.density[j];
+            p.pressure[j] / (p.omega[j] * rho * rho)
+        })
+        .collect()
+}
+
 /// Divergence of a velocity-gradient tensor: ∇·v = tr G.
 pub fn divergence<const D: usize>(g: &Matrix<D>) -> f64 {
     g.trace()
