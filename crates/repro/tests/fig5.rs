@@ -143,3 +143,24 @@ fn fig5_at_ci_scale() {
     }
     insta::assert_snapshot!("fig5_ci", snap);
 }
+
+/// fig5_reduced.toml is fig5.toml with fewer particles: a parameter changed in one file and
+/// not the other would make the reduced run a different experiment.
+#[test]
+fn the_reduced_file_differs_from_fig5_only_in_particles_and_name() {
+    let read = |name: &str| -> toml::Table {
+        let text = std::fs::read_to_string(root().join("experiments").join(name)).unwrap();
+        toml::from_str(&text).unwrap()
+    };
+    let (mut paper, mut reduced) = (read("fig5.toml"), read("fig5_reduced.toml"));
+    let particles = |t: &toml::Table| t["disc"]["particles"].as_integer().unwrap();
+    assert_eq!(particles(&paper), 500_000);
+    assert!(particles(&reduced) < particles(&paper));
+    for t in [&mut paper, &mut reduced] {
+        t["disc"].as_table_mut().unwrap().remove("particles");
+        let e = t["experiment"].as_table_mut().unwrap();
+        e.remove("name");
+        e.remove("description");
+    }
+    assert_eq!(paper, reduced);
+}
