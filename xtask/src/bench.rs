@@ -111,6 +111,7 @@ fn ring_2d(quick: bool) -> anyhow::Result<()> {
         cfg,
         Box::new(sph_core::switch::NoSwitch),
     )?;
+    compare_trees("2D ring", &sim);
     report(
         "2D ring, global steps, AV on",
         &mut sim,
@@ -162,7 +163,83 @@ fn disc_3d(quick: bool) -> anyhow::Result<()> {
         cfg,
         Box::new(sph_core::switch::NoSwitch),
     )?;
+    compare_trees("3D disc", &sim);
     report("3D disc, block steps, 0.2 orbit at 10 au", &mut sim, 1)
+}
+
+/// Our tree against the kiddo crate's immutable kd-tree for the density gather, all j with
+/// |r_i − r_j| < 2.2 h_i for every particle, on one thread. Kiddo answers only this
+/// fixed-radius query; the symmetric lists also need the particles whose own, larger h_j
+/// reaches i (`Tree::reaching_beyond`), which a plain kd-tree does not index.
+fn compare_trees<const D: usize>(name: &str, sim: &Simulation<D>) {
+    use kiddo::SquaredEuclidean;
+    use kiddo::immutable::float::kdtree::ImmutableKdTree;
+    use sph_core::neighbours::Tree;
+    let p = &sim.particles;
+    let n = p.len();
+    let radius = |i: usize| 2.2 * p.smoothing_length[i];
+    let start = Instant::now();
+    let tree = Tree::build(&p.position, &p.smoothing_length);
+    let ours_build = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let (mut found, mut ours_pairs) = (Vec::new(), 0usize);
+    for i in 0..n {
+        found.clear();
+        tree.gather(&p.position[i], radius(i), &mut found);
+        ours_pairs += found.len();
+    }
+    let ours_walk = start.elapsed().as_secs_f64();
+    // The same queries as the engine asks them: one walk per leaf, then a scan per particle.
+    let start = Instant::now();
+    let mut groups = std::collections::BTreeMap::<u32, Vec<usize>>::new();
+    for i in 0..n {
+        groups.entry(tree.leaf_of(i)).or_default().push(i);
+    }
+    let (mut leaves, mut grouped_pairs) = (Vec::new(), 0usize);
+    for members in groups.values() {
+        let mut lo = Vector::<D>::repeat(f64::INFINITY);
+        let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
+        for &i in members {
+            lo = lo.inf(&p.position[i]);
+            hi = hi.sup(&p.position[i]);
+        }
+        let r_max = members.iter().map(|&i| radius(i)).fold(0.0, f64::max);
+        leaves.clear();
+        tree.leaves_near(&lo, &hi, r_max, &mut leaves);
+        for &i in members {
+            found.clear();
+            tree.gather_among(&leaves, &p.position[i], radius(i), &mut found);
+            grouped_pairs += found.len();
+        }
+    }
+    let ours_grouped = start.elapsed().as_secs_f64();
+    let points: Vec<[f64; D]> = p.position.iter().map(|x| (*x).into()).collect();
+    let start = Instant::now();
+    let kd: ImmutableKdTree<f64, u32, D, 32> = ImmutableKdTree::new_from_slice(&points);
+    let kiddo_build = start.elapsed().as_secs_f64();
+    let start = Instant::now();
+    let mut kiddo_pairs = 0usize;
+    for (i, x) in points.iter().enumerate() {
+        kiddo_pairs += kd
+            .within_unsorted::<SquaredEuclidean>(x, radius(i) * radius(i))
+            .len();
+    }
+    let kiddo_walk = start.elapsed().as_secs_f64();
+    // A deterministic neighbour sum needs the candidates in a fixed order: sorted by index.
+    let start = Instant::now();
+    for (i, x) in points.iter().enumerate() {
+        let mut within = kd.within_unsorted::<SquaredEuclidean>(x, radius(i) * radius(i));
+        within.sort_unstable_by_key(|nb| nb.item);
+    }
+    let kiddo_sorted = start.elapsed().as_secs_f64();
+    let per = |s: f64| s / n as f64 * 1e9;
+    println!(
+        "{name}, density gathers (r < 2.2 h_i), N = {n}, D = {D}, 1 thread: ours build {ours_build:.3} s, {:.0} ns/query per particle ({ours_pairs} pairs), {:.0} ns/query grouped by leaf ({grouped_pairs} pairs); kiddo 5 ImmutableKdTree (leaf 32) build {kiddo_build:.3} s, {:.0} ns/query unsorted ({kiddo_pairs} pairs), {:.0} ns/query sorted by index",
+        per(ours_walk),
+        per(ours_grouped),
+        per(kiddo_walk),
+        per(kiddo_sorted),
+    );
 }
 
 pub fn run(threads: Option<usize>, quick: bool) -> anyhow::Result<()> {

@@ -32,6 +32,75 @@ struct Node<const D: usize> {
     right: u32,
 }
 
+/// Number of nodes of the subtree over `count` particles: a node over more than
+/// `LEAF_SIZE` particles splits them at the median, count/2 to the left.
+fn subtree_size(count: usize) -> usize {
+    if count > LEAF_SIZE {
+        1 + subtree_size(count / 2) + subtree_size(count - count / 2)
+    } else {
+        1
+    }
+}
+
+/// Subtrees over fewer particles than this are built on one thread.
+const PARALLEL_BUILD_MIN: usize = 4096;
+
+/// Builds the subtree over `order` (the particles of slots `start..start + order.len()`)
+/// into `nodes`, its first node being node `id`.
+fn build_into<const D: usize>(
+    nodes: &mut [Node<D>],
+    order: &mut [u32],
+    position: &[Vector<D>],
+    id: u32,
+    start: usize,
+) {
+    let mut lo = Vector::<D>::repeat(f64::INFINITY);
+    let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
+    for &p in order.iter() {
+        let x = &position[p as usize];
+        lo = lo.inf(x);
+        hi = hi.sup(x);
+    }
+    let count = order.len();
+    let (head, children) = nodes.split_at_mut(1);
+    head[0] = Node {
+        lo,
+        hi,
+        h_max: 0.0,
+        reach_lo: lo,
+        reach_hi: hi,
+        start: start as u32,
+        end: (start + count) as u32,
+        left: 0,
+        right: 0,
+    };
+    if count <= LEAF_SIZE {
+        return;
+    }
+    let axis = (hi - lo).imax();
+    let mid = count / 2;
+    // Ties broken by index: the split is a pure function of the positions.
+    order.select_nth_unstable_by(mid, |&a, &b| {
+        position[a as usize][axis]
+            .total_cmp(&position[b as usize][axis])
+            .then(a.cmp(&b))
+    });
+    let left_size = subtree_size(mid);
+    let (left_id, right_id) = (id + 1, id + 1 + left_size as u32);
+    head[0].left = left_id;
+    head[0].right = right_id;
+    let (left_nodes, right_nodes) = children.split_at_mut(left_size);
+    let (left_order, right_order) = order.split_at_mut(mid);
+    let mut left = || build_into(left_nodes, left_order, position, left_id, start);
+    let mut right = || build_into(right_nodes, right_order, position, right_id, start + mid);
+    if count >= PARALLEL_BUILD_MIN {
+        rayon::join(left, right);
+    } else {
+        left();
+        right();
+    }
+}
+
 /// A kd-tree over particle positions.
 #[derive(Debug, Clone, Default)]
 pub struct Tree<const D: usize> {
@@ -47,60 +116,40 @@ pub struct Tree<const D: usize> {
 
 impl<const D: usize> Tree<D> {
     /// Builds the tree over `position`, with node h_max taken from `smoothing_length`.
+    ///
+    /// Nodes are numbered in depth-first order, left first: node `id`'s left child is
+    /// `id + 1` and its right child follows the left subtree, whose size depends only on its
+    /// particle count. So the two halves of a large node are built in parallel into their
+    /// own parts of the node array, and the tree is the same whatever the thread count.
     pub fn build(position: &[Vector<D>], smoothing_length: &[f64]) -> Self {
         let n = position.len();
         let mut tree = Tree {
-            nodes: Vec::with_capacity(2 * n / LEAF_SIZE + 2),
+            nodes: Vec::new(),
             order: (0..n as u32).collect(),
             sorted_position: Vec::new(),
             sorted_h: Vec::new(),
             leaf_of: Vec::new(),
         };
         if n > 0 {
-            tree.build_node(position, 0, n);
+            let zero = Vector::<D>::zeros();
+            let blank = Node {
+                lo: zero,
+                hi: zero,
+                h_max: 0.0,
+                reach_lo: zero,
+                reach_hi: zero,
+                start: 0,
+                end: 0,
+                left: 0,
+                right: 0,
+            };
+            tree.nodes = vec![blank; subtree_size(n)];
+            build_into(&mut tree.nodes, &mut tree.order, position, 0, 0);
             tree.index_leaves();
             tree.sorted_position = tree.order.iter().map(|&p| position[p as usize]).collect();
             tree.refresh_h_max(smoothing_length);
         }
         tree
-    }
-
-    fn build_node(&mut self, position: &[Vector<D>], start: usize, end: usize) -> u32 {
-        let mut lo = Vector::<D>::repeat(f64::INFINITY);
-        let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
-        for &p in &self.order[start..end] {
-            let x = &position[p as usize];
-            lo = lo.inf(x);
-            hi = hi.sup(x);
-        }
-        let id = self.nodes.len() as u32;
-        self.nodes.push(Node {
-            lo,
-            hi,
-            h_max: 0.0,
-            reach_lo: lo,
-            reach_hi: hi,
-            start: start as u32,
-            end: end as u32,
-            left: 0,
-            right: 0,
-        });
-        if end - start > LEAF_SIZE {
-            let extent = hi - lo;
-            let axis = extent.imax();
-            let mid = start + (end - start) / 2;
-            // Ties broken by index: the split is a pure function of the positions.
-            self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
-                position[a as usize][axis]
-                    .total_cmp(&position[b as usize][axis])
-                    .then(a.cmp(&b))
-            });
-            let left = self.build_node(position, start, mid);
-            let right = self.build_node(position, mid, end);
-            self.nodes[id as usize].left = left;
-            self.nodes[id as usize].right = right;
-        }
-        id
     }
 
     /// Fills `leaf_of` from the topology.
