@@ -334,9 +334,14 @@ impl<const D: usize> Simulation<D> {
             };
             switch.init(n);
             switch.restore(&state)?;
+            let (volume, pressure_term) = (0..n)
+                .map(|i| crate::particles::pair_factors(&particles, i))
+                .unzip();
             Ok(Simulation {
                 predicted: velocity_half.clone(),
                 neighbours: vec![Vec::new(); n],
+                volume,
+                pressure_term,
                 particles,
                 point_masses,
                 config,

@@ -317,6 +317,10 @@ pub struct Simulation<const D: usize> {
     pub(crate) velocity_half: Vec<Vector<D>>,
     pub(crate) predicted: Vec<Vector<D>>,
     pub(crate) neighbours: Vec<Vec<u32>>,
+    /// m_i/ρ_i and P_i/(Ω_i ρ_i²) as of each particle's last density (see
+    /// [`NeighbourView`]), set with ρ so that a substep costs O(active), not O(N).
+    pub(crate) volume: Vec<f64>,
+    pub(crate) pressure_term: Vec<f64>,
     pub(crate) tree: Tree<D>,
     pub(crate) refits_since_build: u32,
     pub(crate) stats: StepStats,
@@ -352,6 +356,8 @@ impl<const D: usize> Simulation<D> {
             level: vec![0; n],
             step_start: vec![0; n],
             neighbours: vec![Vec::new(); n],
+            volume: vec![0.0; n],
+            pressure_term: vec![0.0; n],
             tree: Tree::default(),
             refits_since_build: 0,
             stats: StepStats::default(),
@@ -555,6 +561,8 @@ impl<const D: usize> Simulation<D> {
         retain_by(&mut self.velocity_half, &keep);
         retain_by(&mut self.predicted, &keep);
         retain_by(&mut self.neighbours, &keep);
+        retain_by(&mut self.volume, &keep);
+        retain_by(&mut self.pressure_term, &keep);
         for list in &mut self.neighbours {
             list.retain(|&j| keep[j as usize]);
             list.iter_mut().for_each(|j| *j = new_index[*j as usize]);
@@ -722,6 +730,7 @@ impl<const D: usize> Simulation<D> {
             part.neighbour_count[i] = s.neighbour_count;
             part.sound_speed[i] = c;
             part.pressure[i] = if cfg.pressure { c * c * s.density } else { 0.0 };
+            (self.volume[i], self.pressure_term[i]) = particles::pair_factors(part, i);
         }
         if self.tick == 0 {
             // Sound speeds of all particles are needed before the first force loop.
@@ -773,12 +782,11 @@ impl<const D: usize> Simulation<D> {
                 }
             })?;
         lap(&mut phases.neighbour_lists);
-        let volume = particles::volumes(p);
         let view = NeighbourView {
             particles: p,
             velocity: &velocity,
-            volume: &volume,
-            pressure_term: &[],
+            volume: &self.volume,
+            pressure_term: &self.pressure_term,
         };
         let grads: Vec<_> = active
             .par_iter()
@@ -826,12 +834,11 @@ impl<const D: usize> Simulation<D> {
             beta: cfg.beta,
         };
         let p = &self.particles;
-        let pressure_term = particles::pressure_terms(p);
         let view = NeighbourView {
             particles: p,
             velocity: &velocity,
-            volume: &volume,
-            pressure_term: &pressure_term,
+            volume: &self.volume,
+            pressure_term: &self.pressure_term,
         };
         let neighbours = &self.neighbours;
         let t = self.time();

@@ -163,26 +163,11 @@ pub struct NeighbourView<'a, const D: usize> {
     pub pressure_term: &'a [f64],
 }
 
-/// m_j/ρ_j of every particle (see [`NeighbourView::volume`]).
-pub fn volumes<const D: usize>(p: &Particles<D>) -> Vec<f64> {
-    use rayon::prelude::*;
-    p.mass
-        .par_iter()
-        .zip(p.density.par_iter())
-        .map(|(&m, &rho)| m / rho)
-        .collect()
-}
-
-/// P_j/(Ω_j ρ_j²) of every particle (see [`NeighbourView::pressure_term`]).
-pub fn pressure_terms<const D: usize>(p: &Particles<D>) -> Vec<f64> {
-    use rayon::prelude::*;
-    (0..p.len())
-        .into_par_iter()
-        .map(|j| {
-            let rho = p.density[j];
-            p.pressure[j] / (p.omega[j] * rho * rho)
-        })
-        .collect()
+/// m_i/ρ_i and P_i/(Ω_i ρ_i²) of particle `i` (see [`NeighbourView`]).
+#[inline]
+pub fn pair_factors<const D: usize>(p: &Particles<D>, i: usize) -> (f64, f64) {
+    let rho = p.density[i];
+    (p.mass[i] / rho, p.pressure[i] / (p.omega[i] * rho * rho))
 }
 
 /// Divergence of a velocity-gradient tensor: ∇·v = tr G.
