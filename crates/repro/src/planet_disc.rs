@@ -764,16 +764,25 @@ pub fn markdown(
         for c in &n.wake_contrast {
             s.push_str(&format!(" {c:.3} |"));
         }
+        // Timings cover the steps this run took: none for a case read back from the
+        // checkpoint at its end.
+        let timing = if r.particle_updates == 0 {
+            "— | — | —".to_owned()
+        } else {
+            format!(
+                "{:.3e} | {:.3} | {:.0}",
+                r.particle_updates as f64 / r.wall_seconds.max(1e-9),
+                r.mean_active_fraction,
+                r.wall_seconds
+            )
+        };
         s.push_str(&format!(
-            " {:.3} | {:.3} | {:.3e} | {:.3e} | {} | {:.3e} | {:.3} | {:.0}{} |\n",
+            " {:.3} | {:.3} | {:.3e} | {:.3e} | {} | {timing}{} |\n",
             n.multiplier_away,
             n.multiplier_wake,
             r.accreted_planet,
             r.accreted_star,
             r.accreted_particles,
-            r.particle_updates as f64 / r.wall_seconds.max(1e-9),
-            r.mean_active_fraction,
-            r.wall_seconds,
             r.resumed_from_years
                 .map(|t| format!(" (resumed at {t} yr)"))
                 .unwrap_or_default()
@@ -792,12 +801,21 @@ pub fn repro(
 ) -> anyhow::Result<(String, Vec<PlanetCaseResult>)> {
     let text =
         std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
-    let mut exp = PlanetExperiment::parse(&text, file)?.at_scale(opts.scale);
-    if let Some(only) = &opts.cases {
-        exp.cases.retain(|c| only.contains(&c.label));
-        if exp.cases.is_empty() {
-            anyhow::bail!("{}: no case labelled {:?}", file.display(), only);
-        }
+    let exp = PlanetExperiment::parse(&text, file)?.at_scale(opts.scale);
+    // `--case` picks the cases to run; the experiment stays the file's, all cases included,
+    // and so does each case's checkpoint fingerprint: a case resumes whichever other cases
+    // ran beside it.
+    let selected: Vec<_> = exp
+        .cases
+        .iter()
+        .filter(|c| {
+            opts.cases
+                .as_ref()
+                .is_none_or(|only| only.contains(&c.label))
+        })
+        .collect();
+    if selected.is_empty() {
+        anyhow::bail!("{}: no case labelled {:?}", file.display(), opts.cases);
     }
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
     let out = opts.output_dir(root, &exp.experiment.name);
@@ -808,8 +826,7 @@ pub fn repro(
     // Cases one after another (each parallel over particles): an interrupted run then has
     // finished cases and at most one partial one.
     let (results, threads) = runner::with_threads(opts.threads, || {
-        let r: anyhow::Result<Vec<_>> = exp
-            .cases
+        let r: anyhow::Result<Vec<_>> = selected
             .iter()
             .map(|c| {
                 run_case(
@@ -928,6 +945,7 @@ pub fn repro(
         case_particle_updates = (results.iter().map(|r| r.particle_updates as i64).collect::<Vec<i64>>())
         case_mean_active_fraction = (results.iter().map(|r| r.mean_active_fraction).collect::<Vec<f64>>())
         case_phase_seconds = (results.iter().map(|r| r.phase_seconds.to_vec()).collect::<Vec<_>>())
+        case_resumed_from_years = (results.iter().map(|r| r.resumed_from_years.unwrap_or(0.0)).collect::<Vec<f64>>())
         experiment_file = text
     };
     std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;

@@ -164,3 +164,46 @@ fn the_reduced_file_differs_from_fig5_only_in_particles_and_name() {
     }
     assert_eq!(paper, reduced);
 }
+
+/// `--case` picks which cases run, not what the experiment is: a case's checkpoint written
+/// in a run of every case is resumed by a later run of that case alone.
+#[test]
+fn a_case_resumes_whichever_cases_ran_beside_it() {
+    let exp = tiny();
+    let case = &exp.cases[1];
+    let bar = indicatif::ProgressBar::hidden();
+    let dir = std::env::temp_dir().join(format!("sph-av-test-fig5case-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let err = run_case(&exp, case, 5, &dir, false, Some(3), &bar).unwrap_err();
+    assert!(err.downcast_ref::<Interrupted>().is_some());
+    // The same experiment as a file (tiny()'s values at the file's paper scale).
+    let text = std::fs::read_to_string(root().join("experiments/fig5.toml"))
+        .unwrap()
+        .replace("particles = 500000", "particles = 3000")
+        .replace("duration_years = 470.0", "duration_years = 6.0")
+        .replace(
+            "checkpoint_interval_years = 10.0",
+            "checkpoint_interval_years = 2.0",
+        )
+        .replace(
+            "snapshot_interval_years = 47.0",
+            "snapshot_interval_years = 3.0",
+        );
+    let file = dir.join("tiny.toml");
+    std::fs::write(&file, text).unwrap();
+    let opts = repro::runner::RunOptions {
+        scale: Scale::Paper,
+        out: Some(dir.clone()),
+        progress: false,
+        seed: Some(5),
+        cases: Some(vec![case.label.clone()]),
+        resume: true,
+        ..Default::default()
+    };
+    let (md, results) = repro::planet_disc::repro(&file, &root(), &opts).unwrap();
+    assert_eq!(results.len(), 1);
+    assert_eq!(results[0].label, case.label);
+    assert_eq!(results[0].resumed_from_years, Some(3.0));
+    assert!(md.contains("(resumed at 3 yr)"), "{md}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
