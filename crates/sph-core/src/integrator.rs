@@ -468,15 +468,16 @@ impl<const D: usize> Simulation<D> {
                 .collect();
             // Predicted velocities of all particles at the current time.
             let tl = self.tick_length();
-            let pred: Vec<Vector<D>> = (0..self.particles.len())
-                .into_par_iter()
-                .map(|j| {
-                    let step = self.step_ticks(self.level[j]) as f64;
-                    let t_mid = self.step_start[j] as f64 + 0.5 * step;
-                    self.velocity_half[j]
-                        + self.particles.acceleration[j] * ((tick as f64 - t_mid) * tl)
-                })
-                .collect();
+            // (Written in place: a substep with few active particles should not allocate
+            // an array of all of them.)
+            let mut pred = std::mem::take(&mut self.predicted);
+            pred.resize(self.particles.len(), Vector::zeros());
+            pred.par_iter_mut().enumerate().for_each(|(j, v)| {
+                let step = self.step_ticks(self.level[j]) as f64;
+                let t_mid = self.step_start[j] as f64 + 0.5 * step;
+                *v = self.velocity_half[j]
+                    + self.particles.acceleration[j] * ((tick as f64 - t_mid) * tl);
+            });
             self.predicted = pred;
             self.stats.phase_seconds.drift_and_predict += clock.elapsed().as_secs_f64();
             let dts: Vec<f64> = active
@@ -629,16 +630,30 @@ impl<const D: usize> Simulation<D> {
         dt: &[f64],
         exact_gradients: bool,
     ) -> Result<Vec<f64>, SphError> {
+        // The velocities the sums read: the initial ones at t = 0, else the predicted ones,
+        // moved out of `self` for the computation (not copied) and put back after it.
+        if self.tick == 0 {
+            let velocity = self.particles.velocity.clone();
+            return self.compute_with(active, dt, exact_gradients, &velocity);
+        }
+        let velocity = std::mem::take(&mut self.predicted);
+        let result = self.compute_with(active, dt, exact_gradients, &velocity);
+        self.predicted = velocity;
+        result
+    }
+
+    /// [`Self::compute`] with the velocities of every particle given.
+    fn compute_with(
+        &mut self,
+        active: &[u32],
+        dt: &[f64],
+        exact_gradients: bool,
+        velocity: &[Vector<D>],
+    ) -> Result<Vec<f64>, SphError> {
         let exact_gradients = exact_gradients || self.switch.needs_exact_gradients();
         let cfg = self.config.clone();
         let domain = self.domain;
         let n = self.particles.len();
-        let velocity: &[Vector<D>] = if self.tick == 0 {
-            &self.particles.velocity
-        } else {
-            &self.predicted
-        };
-        let velocity = velocity.to_vec();
         let mut clock = std::time::Instant::now();
         let mut lap = |slot: &mut f64| {
             let now = std::time::Instant::now();
@@ -784,7 +799,7 @@ impl<const D: usize> Simulation<D> {
         lap(&mut phases.neighbour_lists);
         let view = NeighbourView {
             particles: p,
-            velocity: &velocity,
+            velocity,
             volume: &self.volume,
             pressure_term: &self.pressure_term,
         };
@@ -814,7 +829,7 @@ impl<const D: usize> Simulation<D> {
         // 3. The switch.
         let ctx = SwitchContext {
             particles: &self.particles,
-            velocity: &velocity,
+            velocity,
             neighbours: &self.neighbours,
             time: self.time(),
             domain: self.domain,
@@ -836,7 +851,7 @@ impl<const D: usize> Simulation<D> {
         let p = &self.particles;
         let view = NeighbourView {
             particles: p,
-            velocity: &velocity,
+            velocity,
             volume: &self.volume,
             pressure_term: &self.pressure_term,
         };
