@@ -443,15 +443,66 @@ pub struct PlanetNumbers {
     pub multiplier_wake: f64,
 }
 
-/// Gap, wakes and AV multiplier of a case. "Away": particles more than 3 au from the planet
-/// and more than 2 au from its orbit in radius; "wake": particles within 3 au of the planet
-/// but outside 2 R_H.
+/// Σ(R) on `edges` without the gas within `radius` of `centre`, each annulus's area
+/// reduced by the part of that disc inside it (counted on a 200 × 200 grid over the disc):
+/// the azimuthal average of the disc itself, without the gas bound to the planet, which
+/// would read as a spike at the planet's radius where the gap is.
+fn sigma_without(
+    edges: &[f64],
+    position: &[Vector<2>],
+    mass: &[f64],
+    centre: &Vector<2>,
+    radius: f64,
+) -> Vec<f64> {
+    let bins = edges.len() - 1;
+    let bin_of = |r: f64| edges.windows(2).position(|w| w[0] <= r && r < w[1]);
+    let mut m = vec![0.0; bins];
+    for (x, &mi) in position.iter().zip(mass) {
+        if (x - centre).norm() > radius
+            && let Some(k) = bin_of(x.norm())
+        {
+            m[k] += mi;
+        }
+    }
+    let cells = 200;
+    let side = 2.0 * radius / cells as f64;
+    let mut cut = vec![0.0; bins];
+    for a in 0..cells {
+        for b in 0..cells {
+            let offset = Vector::<2>::new(
+                -radius + (a as f64 + 0.5) * side,
+                -radius + (b as f64 + 0.5) * side,
+            );
+            if offset.norm() <= radius
+                && let Some(k) = bin_of((centre + offset).norm())
+            {
+                cut[k] += side * side;
+            }
+        }
+    }
+    (0..bins)
+        .map(|k| {
+            let area = std::f64::consts::PI * (edges[k + 1].powi(2) - edges[k].powi(2));
+            m[k] / (area - cut[k]).max(1e-300)
+        })
+        .collect()
+}
+
+/// Gap, wakes and AV multiplier of a case. The gap is measured on Σ(R) without the gas
+/// within 2 R_H of the planet (see `sigma_without`). "Away": particles more than 3 au from
+/// the planet and more than 2 au from its orbit in radius; "wake": particles within 3 au
+/// of the planet but outside 2 R_H.
 pub fn numbers(exp: &PlanetExperiment, r: &PlanetCaseResult) -> PlanetNumbers {
     let (_, hill) = exp.planet_mass_and_hill_radius();
     let a = exp.planet.orbit_radius;
-    let ratio: Vec<f64> = r
-        .profile_end
-        .sigma
+    let sigma_disc = sigma_without(
+        &r.profile_end.edges,
+        &r.final_position,
+        &r.final_mass,
+        &r.planet_position,
+        2.0 * hill,
+    );
+    let ratio: Vec<f64> = sigma_disc
         .iter()
         .zip(&r.profile_start.sigma)
         .map(|(&s, &s0)| if s0 > 0.0 { s / s0 } else { f64::NAN })
@@ -788,7 +839,7 @@ pub fn markdown(
                 .unwrap_or_default()
         ));
     }
-    s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average, Σ₀ the initial profile). Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake).\n");
+    s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: the contiguous range about the orbit where Σ/Σ₀ < 1/2. Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake).\n");
     s
 }
 
