@@ -351,59 +351,32 @@ impl<const D: usize> Tree<D> {
     /// the tree) with |x − r_j| < radius, using the positions the tree was built or refitted
     /// with.
     pub fn gather(&self, x: &Vector<D>, radius: f64, out: &mut Vec<u32>) {
-        if self.nodes.is_empty() {
-            return;
-        }
         let r2 = radius * radius;
-        let mut stack = [0u32; 128];
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let node = &self.nodes[stack[top] as usize];
-            if Self::box_distance_sq(node, x) >= r2 {
-                continue;
-            }
-            if node.left == 0 {
-                self.push_leaf(node, out, |k| {
+        self.walk(
+            |node| Self::box_distance_sq(node, x) < r2,
+            |_, leaf| {
+                self.push_leaf(leaf, out, |k| {
                     (self.sorted_position[k] - x).norm_squared() < r2
-                });
-            } else {
-                // Right pushed first so the left subtree is visited first.
-                stack[top] = node.right;
-                stack[top + 1] = node.left;
-                top += 2;
-            }
-        }
+                })
+            },
+        );
     }
 
     /// Appends to `out` every particle j with R ≤ |x − r_j| < 2h_j: the particles beyond a
     /// gather of radius R that still reach x with their own support. Only nodes holding an
     /// h_j > R/2 are opened, so in a smooth h field the walk ends almost at once.
     pub fn reaching_beyond(&self, x: &Vector<D>, radius: f64, out: &mut Vec<u32>) {
-        if self.nodes.is_empty() {
-            return;
-        }
         let r2_min = radius * radius;
-        let mut stack = [0u32; 128];
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let node = &self.nodes[stack[top] as usize];
-            if 2.0 * node.h_max <= radius || Self::outside_reach(node, x) {
-                continue;
-            }
-            if node.left == 0 {
-                self.push_leaf(node, out, |k| {
+        self.walk(
+            |node| 2.0 * node.h_max > radius && !Self::outside_reach(node, x),
+            |_, leaf| {
+                self.push_leaf(leaf, out, |k| {
                     let d2 = (self.sorted_position[k] - x).norm_squared();
                     let reach = 2.0 * self.sorted_h[k];
                     d2 >= r2_min && d2 < reach * reach
-                });
-            } else {
-                stack[top] = node.right;
-                stack[top + 1] = node.left;
-                top += 2;
-            }
-        }
+                })
+            },
+        );
     }
 
     /// Squared distance between two boxes, summed over axes in the same order as
@@ -442,8 +415,15 @@ impl<const D: usize> Tree<D> {
         });
     }
 
-    /// Depth-first, left first, opening the nodes for which `open` holds.
+    /// Appends to `leaves` the leaves [`Tree::walk`] reaches with `open`.
     fn walk_leaves(&self, leaves: &mut Vec<u32>, open: impl Fn(&Node<D>) -> bool) {
+        self.walk(open, |id, _| leaves.push(id));
+    }
+
+    /// Depth-first, left first (so leaves come in slot order), opening the nodes for which
+    /// `open` holds and calling `visit(id, leaf)` on each leaf opened: the one walk every
+    /// query of the tree makes.
+    fn walk(&self, open: impl Fn(&Node<D>) -> bool, mut visit: impl FnMut(u32, &Node<D>)) {
         if self.nodes.is_empty() {
             return;
         }
@@ -457,8 +437,9 @@ impl<const D: usize> Tree<D> {
                 continue;
             }
             if node.left == 0 {
-                leaves.push(id);
+                visit(id, node);
             } else {
+                // Right pushed first so the left subtree is visited first.
                 stack[top] = node.right;
                 stack[top + 1] = node.left;
                 top += 2;
@@ -510,20 +491,11 @@ impl<const D: usize> Tree<D> {
     /// Appends to `out` every particle j ≠ `i` with |r_i − r_j| < 2 max(h_i, h_j), for a
     /// particle at `x` with smoothing length `hi` (h_j as of the last refresh).
     pub fn symmetric(&self, i: usize, x: &Vector<D>, hi: f64, out: &mut Vec<u32>) {
-        if self.nodes.is_empty() {
-            return;
-        }
-        let mut stack = [0u32; 128];
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let node = &self.nodes[stack[top] as usize];
-            let own = 2.0 * hi;
-            if Self::box_distance_sq(node, x) >= own * own && Self::outside_reach(node, x) {
-                continue;
-            }
-            if node.left == 0 {
-                for k in node.start as usize..node.end as usize {
+        let own = 2.0 * hi;
+        self.walk(
+            |node| Self::box_distance_sq(node, x) < own * own || !Self::outside_reach(node, x),
+            |_, leaf| {
+                for k in leaf.start as usize..leaf.end as usize {
                     let p = self.order[k];
                     if p as usize == i {
                         continue;
@@ -533,11 +505,7 @@ impl<const D: usize> Tree<D> {
                         out.push(p);
                     }
                 }
-            } else {
-                stack[top] = node.right;
-                stack[top + 1] = node.left;
-                top += 2;
-            }
-        }
+            },
+        );
     }
 }
