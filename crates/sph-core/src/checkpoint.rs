@@ -2,7 +2,8 @@
 //! resumed run is bit-identical to an uninterrupted one.
 //!
 //! What is saved: every particle field, each particle's block level, step start and
-//! half-step velocity, the integer clock, the work counters, the accreted gas, the switch's
+//! half-step velocity, the integer clock, the work counters, the accreted gas, each
+//! integrated body's mass and state, the switch's
 //! own state, and the neighbour tree's topology (its boxes are recomputed from the positions:
 //! the order in which neighbour sums run, and so their round-off, is the tree's). The engine
 //! configuration, point masses and switch come from the experiment again; a fingerprint
@@ -12,7 +13,7 @@
 //! Format: little-endian binary, a magic word, a version, D, N, then the fields. Files are
 //! written to `<path>.tmp` and renamed, so a checkpoint on disk is always complete.
 
-use crate::gravity::PointMass;
+use crate::gravity::{Body, PointMass};
 use crate::integrator::{Accretion, Simulation, SimulationConfig};
 use crate::neighbours::Tree;
 use crate::switch::ViscositySwitch;
@@ -22,6 +23,8 @@ use std::path::Path;
 use thiserror::Error;
 
 const MAGIC: &[u8; 8] = b"SPHAVCK1";
+/// Version 2 added the integrated bodies' state; version 1 files (none) are still read.
+const VERSION: u32 = 2;
 
 /// Why a checkpoint could not be written or read.
 #[derive(Debug, Error)]
@@ -154,7 +157,7 @@ impl<const D: usize> Simulation<D> {
         let n = p.len();
         let mut e = Enc(Vec::with_capacity(64 + n * (40 + 12 * D + 3 * D * D * 8)));
         e.0.extend_from_slice(MAGIC);
-        e.u32(1);
+        e.u32(VERSION);
         e.u32(D as u32);
         e.u64(n as u64);
         e.bytes(fingerprint.as_bytes());
@@ -170,6 +173,18 @@ impl<const D: usize> Simulation<D> {
             e.u64(a.particles as u64);
             e.f64(a.mass);
             e.vectors(std::slice::from_ref(&a.momentum));
+        }
+        for (m, b) in self.point_masses.iter().zip(&self.bodies) {
+            match b {
+                None => e.u32(0),
+                Some(b) => {
+                    e.u32(1);
+                    e.f64(m.mass);
+                    e.vectors(&[b.position, b.velocity, b.velocity_half, b.acceleration]);
+                    e.u32(b.level);
+                    e.u64(b.step_start);
+                }
+            }
         }
         p.id.iter().for_each(|&v| e.u32(v));
         e.vectors(&p.position);
@@ -242,9 +257,9 @@ impl<const D: usize> Simulation<D> {
         }
         let version = d.u32().map_err(&bad)?;
         let dim = d.u32().map_err(&bad)?;
-        if version != 1 || dim as usize != D {
+        if !(1..=VERSION).contains(&version) || dim as usize != D {
             return Err(bad(format!(
-                "version {version}, dimension {dim}; expected 1, {D}"
+                "version {version}, dimension {dim}; expected 1 to {VERSION}, {D}"
             )));
         }
         let n = d.u64().map_err(&bad)? as usize;
@@ -282,6 +297,33 @@ impl<const D: usize> Simulation<D> {
                     mass,
                     momentum,
                 });
+            }
+            let mut point_masses = point_masses;
+            let mut bodies = Vec::with_capacity(masses);
+            for (k, m) in point_masses.iter_mut().enumerate() {
+                let saved = if version >= 2 { d.u32()? } else { 0 };
+                let Some(mut body) = Body::<D>::of(m) else {
+                    if saved != 0 {
+                        return Err(format!("point mass {k} is integrated in the file only"));
+                    }
+                    bodies.push(None);
+                    continue;
+                };
+                if saved != 1 {
+                    return Err(format!(
+                        "point mass {k}: integrated, but no state in the file"
+                    ));
+                }
+                m.mass = d.f64()?;
+                let v = d.vectors::<D>(4)?;
+                (body.position, body.velocity) = (v[0], v[1]);
+                (body.velocity_half, body.acceleration) = (v[2], v[3]);
+                body.level = d.u32()?;
+                if body.level > config.max_levels {
+                    return Err("a block level exceeds max_levels".into());
+                }
+                body.step_start = d.u64()?;
+                bodies.push(Some(body));
             }
             let id = d.u32s(n)?;
             let position = d.vectors(n)?;
@@ -354,6 +396,7 @@ impl<const D: usize> Simulation<D> {
                 refits_since_build,
                 stats,
                 accreted,
+                bodies,
                 domain,
             })
         })()

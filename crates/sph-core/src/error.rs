@@ -42,6 +42,11 @@ pub enum SphError {
         /// The particle's state, for diagnosis (id, |r|, h, |v|, |a|, v_sig, neighbours).
         state: String,
     },
+    /// An integrated point mass asked for a step smaller than the deepest level allows.
+    #[error(
+        "integrated point mass {body} needs dt = {dt:e} but the smallest block step is {dt_min:e}; raise `max_levels` or check its orbit (a close encounter?)"
+    )]
+    BodyTimeStepTooSmall { body: usize, dt: f64, dt_min: f64 },
     /// A neighbour search radius reached half the periodic box.
     #[error(
         "a neighbour search of radius {radius:e} needs a periodic box wider than twice that; the narrowest side is {side:e} (use more particles across the box or fewer neighbours)"

@@ -24,7 +24,7 @@ use crate::eos::SoundSpeed;
 use crate::error::{SphError, check_range};
 use crate::forces::{self, Viscosity};
 use crate::gradients;
-use crate::gravity::PointMass;
+use crate::gravity::{Body, PointMass};
 use crate::kernel::{Kernel, eta_for_neighbours};
 use crate::neighbours::Tree;
 use crate::particles::{self, NeighbourView, Particles, divergence, retain_by};
@@ -325,6 +325,8 @@ pub struct Simulation<const D: usize> {
     pub(crate) refits_since_build: u32,
     pub(crate) stats: StepStats,
     pub(crate) accreted: Vec<Accretion<D>>,
+    /// Per point mass, its state if it is integrated as a body (`None`: prescribed motion).
+    pub(crate) bodies: Vec<Option<Body<D>>>,
     pub(crate) domain: Domain<D>,
 }
 
@@ -338,6 +340,9 @@ impl<const D: usize> Simulation<D> {
         mut switch: Box<dyn ViscositySwitch<D>>,
     ) -> Result<Self, SphError> {
         config.validate()?;
+        for m in &point_masses {
+            m.validate::<D>()?;
+        }
         let domain = domain_of::<D>(&config)?;
         let mut particles = particles;
         for x in particles.position.iter_mut() {
@@ -362,14 +367,21 @@ impl<const D: usize> Simulation<D> {
             refits_since_build: 0,
             stats: StepStats::default(),
             accreted: vec![Accretion::default(); point_masses.len()],
+            bodies: point_masses.iter().map(Body::of).collect(),
             domain,
         };
         let all: Vec<u32> = (0..n as u32).collect();
         let dt = sim.compute(&all, &vec![0.0; n], false)?;
+        let bodies = sim.integrated_bodies();
+        let body_dt = sim.body_accelerations(&bodies);
         let (all, dt) = sim.accrete_among(all, dt);
+        sim.assign_body_levels(&bodies, &body_dt, true)?;
         sim.assign_levels(&all, &dt, true)?;
         for &i in &all {
             sim.open_kick(i as usize);
+        }
+        for &k in &bodies {
+            sim.open_body_kick(k);
         }
         Ok(sim)
     }
@@ -405,6 +417,142 @@ impl<const D: usize> Simulation<D> {
     /// Gas accreted by each point mass (in the order of `point_masses`).
     pub fn accreted(&self) -> &[Accretion<D>] {
         &self.accreted
+    }
+
+    /// Per point mass (in the order of `point_masses`), its state if it is integrated as a
+    /// body; its current mass is `point_masses[k].mass`.
+    pub fn bodies(&self) -> &[Option<Body<D>>] {
+        &self.bodies
+    }
+
+    /// Where each point mass is now: an integrated body's drifted position, else its
+    /// prescribed position at the current time.
+    pub fn point_mass_positions(&self) -> Vec<Vector<D>> {
+        let t = self.time();
+        self.point_masses
+            .iter()
+            .zip(&self.bodies)
+            .map(|(m, b)| b.map_or_else(|| m.position::<D>(t), |b| b.position))
+            .collect()
+    }
+
+    /// Indices (in `point_masses`) of the integrated bodies.
+    fn integrated_bodies(&self) -> Vec<usize> {
+        (0..self.bodies.len())
+            .filter(|&k| self.bodies[k].is_some())
+            .collect()
+    }
+
+    /// The bodies `which` whose steps end now.
+    fn bodies_ending_now(&self) -> Vec<usize> {
+        self.integrated_bodies()
+            .into_iter()
+            .filter(|&k| {
+                let b = self.bodies[k].as_ref().expect("integrated");
+                b.step_start + self.step_ticks(b.level) == self.tick
+            })
+            .collect()
+    }
+
+    /// Sets the acceleration of each body in `which` at the current time and returns its
+    /// desired step. The pull of the other point masses, a = Σ_k −G M_k d/(|d|² + ε²)^{3/2}
+    /// with ε the larger softening of the pair, and if the body feels the gas, of every gas
+    /// particle, G m_j (x_j − X)/(|x_j − X|² + ε_b²)^{3/2}: the reaction to the body's pull on
+    /// it (summed in fixed chunks in a fixed order, so the same on any thread count). Step:
+    /// `orbit_fraction` of 2π/Ω, Ω² = Σ_k G (M_b + M_k)/(|d|² + ε²)^{3/2} (the relative
+    /// orbit's frequency), at most dt_max.
+    fn body_accelerations(&mut self, which: &[usize]) -> Vec<f64> {
+        let positions = self.point_mass_positions();
+        let cfg = &self.config;
+        let mut out = Vec::with_capacity(which.len());
+        for &k in which {
+            let me = self.point_masses[k];
+            let x = positions[k];
+            let mut a = Vector::<D>::zeros();
+            let mut omega2 = 0.0;
+            for (l, other) in self.point_masses.iter().enumerate() {
+                if l == k {
+                    continue;
+                }
+                let pair = PointMass {
+                    softening: me.softening.max(other.softening),
+                    ..*other
+                };
+                a += pair.acceleration(&x, &positions[l]);
+                omega2 +=
+                    pair.omega_squared(&x, &positions[l]) * (me.mass + other.mass) / other.mass;
+            }
+            let body = self.bodies[k].as_mut().expect("integrated");
+            if body.feels_gas {
+                const CHUNK: usize = 4096;
+                let p = &self.particles;
+                let partial: Vec<Vector<D>> = p
+                    .position
+                    .par_chunks(CHUNK)
+                    .zip(p.mass.par_chunks(CHUNK))
+                    .map(|(xs, ms)| {
+                        xs.iter()
+                            .zip(ms)
+                            .fold(Vector::<D>::zeros(), |sum, (xj, &mj)| {
+                                let gas = PointMass {
+                                    mass: mj,
+                                    softening: me.softening,
+                                    ..me
+                                };
+                                sum + gas.acceleration(&x, xj)
+                            })
+                    })
+                    .collect();
+                a += partial.iter().fold(Vector::<D>::zeros(), |s, v| s + v);
+            }
+            body.acceleration = a;
+            let mut dt = cfg.dt_max;
+            if omega2 > 0.0 {
+                dt = dt.min(cfg.orbit_fraction * 2.0 * PI / omega2.sqrt());
+            }
+            out.push(dt);
+        }
+        out
+    }
+
+    /// Chooses new levels for the bodies `which` (powers of two, larger steps only where
+    /// aligned, as for the gas).
+    fn assign_body_levels(
+        &mut self,
+        which: &[usize],
+        dt: &[f64],
+        initial: bool,
+    ) -> Result<(), SphError> {
+        let max_l = self.config.max_levels;
+        let dt_min = self.config.dt_max / (1u64 << max_l) as f64;
+        for (&k, &want) in which.iter().zip(dt) {
+            if want < dt_min {
+                return Err(SphError::BodyTimeStepTooSmall {
+                    body: k,
+                    dt: want,
+                    dt_min,
+                });
+            }
+            let mut l = ((self.config.dt_max / want).log2().ceil().max(0.0) as u32).min(max_l);
+            let current = self.bodies[k].as_ref().expect("integrated").level;
+            if !initial {
+                while l < current && !self.tick.is_multiple_of(self.step_ticks(l)) {
+                    l += 1;
+                }
+            }
+            let tick = self.tick;
+            let b = self.bodies[k].as_mut().expect("integrated");
+            b.level = l;
+            b.step_start = tick;
+        }
+        Ok(())
+    }
+
+    fn open_body_kick(&mut self, k: usize) {
+        let tl = self.tick_length();
+        let ticks = self.step_ticks(self.bodies[k].as_ref().expect("integrated").level);
+        let b = self.bodies[k].as_mut().expect("integrated");
+        b.velocity_half = b.velocity + b.acceleration * (0.5 * ticks as f64 * tl);
     }
 
     /// Block level of each particle (0 = dt_max).
@@ -443,6 +591,12 @@ impl<const D: usize> Simulation<D> {
             // particle on that level mid-step.)
             let next_end = (0..self.particles.len())
                 .map(|i| self.step_start[i] + self.step_ticks(self.level[i]))
+                .chain(
+                    self.bodies
+                        .iter()
+                        .flatten()
+                        .map(|b| b.step_start + self.step_ticks(b.level)),
+                )
                 .min()
                 .unwrap_or(end);
             let delta = next_end.min(end) - self.tick;
@@ -459,6 +613,9 @@ impl<const D: usize> Simulation<D> {
                         *x = domain.wrap(x);
                     }
                 });
+            for b in self.bodies.iter_mut().flatten() {
+                b.position += b.velocity_half * dt;
+            }
             self.tick += delta;
             let tick = self.tick;
             let active: Vec<u32> = (0..self.particles.len() as u32)
@@ -491,11 +648,24 @@ impl<const D: usize> Simulation<D> {
                 self.particles.velocity[i] =
                     self.velocity_half[i] + self.particles.acceleration[i] * (0.5 * dts[k]);
             }
+            // The bodies whose steps end now: their accelerations (from the gas where it is
+            // now, before accretion) and closing kicks.
+            let bodies = self.bodies_ending_now();
+            let body_dt = self.body_accelerations(&bodies);
+            for &k in &bodies {
+                let ticks = self.step_ticks(self.bodies[k].as_ref().expect("integrated").level);
+                let b = self.bodies[k].as_mut().expect("integrated");
+                b.velocity = b.velocity_half + b.acceleration * (0.5 * ticks as f64 * tl);
+            }
             let (active, new_dt) = self.accrete_among(active, new_dt);
+            self.assign_body_levels(&bodies, &body_dt, false)?;
             self.assign_levels(&active, &new_dt, false)?;
             for &i in &active {
                 self.step_start[i as usize] = tick;
                 self.open_kick(i as usize);
+            }
+            for &k in &bodies {
+                self.open_body_kick(k);
             }
             observe(self, &active);
         }
@@ -511,18 +681,16 @@ impl<const D: usize> Simulation<D> {
     /// A particle is removed at the end of the step that took it inside, a step chosen while
     /// it was outside; it never takes a step inside a sink, where the unsoftened potential
     /// would demand ever smaller ones. The point masses' motions are prescribed, so the booked
-    /// mass does not change their gravity; it is reported by [`Self::accreted`]. If every
+    /// mass does not change their gravity; it is reported by [`Self::accreted`]. An integrated
+    /// body also takes it: its mass grows and its velocity (both the half-step one it drifts
+    /// with and the last full one) becomes the mass-weighted mean, so that momentum is
+    /// conserved. If every
     /// particle would go, none is removed (there would be no gas left to simulate).
     fn accrete_among(&mut self, active: Vec<u32>, dt: Vec<f64>) -> (Vec<u32>, Vec<f64>) {
         if self.point_masses.iter().all(|m| m.accretion_radius <= 0.0) {
             return (active, dt);
         }
-        let t = self.time();
-        let centres: Vec<Vector<D>> = self
-            .point_masses
-            .iter()
-            .map(|m| m.position::<D>(t))
-            .collect();
+        let centres = self.point_mass_positions();
         let n = self.particles.len();
         let taker = |i: usize| {
             let x = self.particles.position[i];
@@ -546,6 +714,25 @@ impl<const D: usize> Simulation<D> {
             a.particles += 1;
             a.mass += m;
             a.momentum += self.particles.velocity[i] * m;
+            if let Some(b) = self.bodies[k].as_mut() {
+                let body_mass = self.point_masses[k].mass;
+                let v = self.particles.velocity[i];
+                let total = body_mass + m;
+                b.velocity = (b.velocity * body_mass + v * m) / total;
+                b.velocity_half = (b.velocity_half * body_mass + v * m) / total;
+                // The acceleration its opening kick will use: without the taken particle's
+                // pull (that particle gets no opening kick to match it), and the same force
+                // on the larger mass (the gas was pulled by the old one).
+                if b.feels_gas {
+                    let gas = PointMass {
+                        mass: m,
+                        ..self.point_masses[k]
+                    };
+                    b.acceleration -= gas.acceleration(&b.position, &self.particles.position[i]);
+                }
+                b.acceleration *= body_mass / total;
+                self.point_masses[k].mass = total;
+            }
         }
         let mut new_index = vec![u32::MAX; n];
         let mut next = 0u32;
@@ -615,8 +802,12 @@ impl<const D: usize> Simulation<D> {
             self.level[i] = l;
         }
         if self.config.stepping == TimeStepping::Global {
-            let deepest = *self.level.iter().max().unwrap_or(&0);
+            let bodies = self.bodies.iter().flatten().map(|b| b.level);
+            let deepest = self.level.iter().copied().chain(bodies).max().unwrap_or(0);
             self.level.iter_mut().for_each(|l| *l = deepest);
+            for b in self.bodies.iter_mut().flatten() {
+                b.level = deepest;
+            }
         }
         Ok(())
     }
@@ -856,11 +1047,11 @@ impl<const D: usize> Simulation<D> {
             pressure_term: &self.pressure_term,
         };
         let neighbours = &self.neighbours;
-        let t = self.time();
         let masses: Vec<(PointMass, Vector<D>)> = self
             .point_masses
             .iter()
-            .map(|m| (*m, m.position::<D>(t)))
+            .copied()
+            .zip(self.point_mass_positions())
             .collect();
         let results: Vec<_> = active
             .par_iter()
@@ -956,14 +1147,15 @@ impl<const D: usize> Simulation<D> {
     /// Kinetic plus point-mass potential energy of the gas (no thermal or self energy),
     /// at a synchronisation point.
     pub fn mechanical_energy(&self) -> f64 {
-        let t = self.time();
+        let centres = self.point_mass_positions();
         let p = &self.particles;
         (0..p.len())
             .map(|i| {
                 let pot: f64 = self
                     .point_masses
                     .iter()
-                    .map(|m| m.potential(&p.position[i], &m.position::<D>(t)))
+                    .zip(&centres)
+                    .map(|(m, c)| m.potential(&p.position[i], c))
                     .sum();
                 p.mass[i] * (0.5 * p.velocity[i].norm_squared() + pot)
             })
