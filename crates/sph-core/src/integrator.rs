@@ -863,8 +863,8 @@ impl<const D: usize> Simulation<D> {
             self.tree = Tree::build(&self.particles.position, &self.particles.smoothing_length);
             self.refits_since_build = 0;
         } else {
-            self.tree
-                .refit(&self.particles.position, &self.particles.smoothing_length);
+            // Boxes only: h_max and the reach boxes follow the new h (refresh_h_max below).
+            self.tree.refit_positions(&self.particles.position);
             self.refits_since_build += 1;
         }
         lap(&mut phases.tree);

@@ -112,6 +112,9 @@ pub struct Tree<const D: usize> {
     sorted_h: Vec<f64>,
     /// The leaf node holding each particle (indexed by particle).
     leaf_of: Vec<u32>,
+    /// Set by [`Tree::refit_positions`]: h_max and the reach boxes are those of the last
+    /// [`Tree::refresh_h_max`], not of the current positions (debug builds check it).
+    reach_stale: bool,
 }
 
 impl<const D: usize> Tree<D> {
@@ -129,6 +132,7 @@ impl<const D: usize> Tree<D> {
             sorted_position: Vec::new(),
             sorted_h: Vec::new(),
             leaf_of: Vec::new(),
+            reach_stale: false,
         };
         if n > 0 {
             let zero = Vector::<D>::zeros();
@@ -175,12 +179,18 @@ impl<const D: usize> Tree<D> {
     /// its particles); only the tree's quality decays as particles move, so the caller
     /// rebuilds it from time to time.
     pub fn refit(&mut self, position: &[Vector<D>], smoothing_length: &[f64]) {
+        self.refit_positions(position);
+        self.refresh_h_max(smoothing_length);
+    }
+
+    /// The first half of [`Tree::refit`]: the bounding boxes from the current positions,
+    /// for gathers; h_max and the reach boxes are left stale until
+    /// [`Tree::refresh_h_max`], which a step calls anyway once the new smoothing lengths
+    /// are known (so that they are computed once per step, not twice).
+    pub fn refit_positions(&mut self, position: &[Vector<D>]) {
         self.sorted_position.clear();
         self.sorted_position
             .extend(self.order.iter().map(|&p| position[p as usize]));
-        self.sorted_h.clear();
-        self.sorted_h
-            .extend(self.order.iter().map(|&p| smoothing_length[p as usize]));
         for k in (0..self.nodes.len()).rev() {
             let (left, right) = (self.nodes[k].left as usize, self.nodes[k].right as usize);
             let (lo, hi) = if left == 0 {
@@ -201,7 +211,7 @@ impl<const D: usize> Tree<D> {
             node.lo = lo;
             node.hi = hi;
         }
-        self.refresh_reach();
+        self.reach_stale = true;
     }
 
     /// Recomputes h_max and the reach boxes from `sorted_h`, children before parents.
@@ -234,6 +244,7 @@ impl<const D: usize> Tree<D> {
             node.reach_lo = rlo;
             node.reach_hi = rhi;
         }
+        self.reach_stale = false;
     }
 
     /// Appends, in slot order, the particles of leaf `node` for which `keep(slot)` holds.
@@ -306,6 +317,7 @@ impl<const D: usize> Tree<D> {
             sorted_position: Vec::new(),
             sorted_h: Vec::new(),
             leaf_of: Vec::new(),
+            reach_stale: false,
         };
         if !tree.nodes.is_empty() {
             tree.index_leaves();
@@ -344,6 +356,10 @@ impl<const D: usize> Tree<D> {
 
     /// The largest smoothing length in the tree (as of the last refresh); 0 if empty.
     pub fn h_max(&self) -> f64 {
+        debug_assert!(
+            !self.reach_stale,
+            "h_max read between refit_positions and refresh_h_max"
+        );
         self.nodes.first().map_or(0.0, |n| n.h_max)
     }
 
@@ -366,6 +382,7 @@ impl<const D: usize> Tree<D> {
     /// gather of radius R that still reach x with their own support. Only nodes holding an
     /// h_j > R/2 are opened, so in a smooth h field the walk ends almost at once.
     pub fn reaching_beyond(&self, x: &Vector<D>, radius: f64, out: &mut Vec<u32>) {
+        debug_assert!(!self.reach_stale, "reach boxes read before refresh_h_max");
         let r2_min = radius * radius;
         self.walk(
             |node| 2.0 * node.h_max > radius && !Self::outside_reach(node, x),
@@ -409,6 +426,7 @@ impl<const D: usize> Tree<D> {
         radius: f64,
         leaves: &mut Vec<u32>,
     ) {
+        debug_assert!(!self.reach_stale, "reach boxes read before refresh_h_max");
         self.walk_leaves(leaves, |node| {
             2.0 * node.h_max > radius
                 && (0..D).all(|a| hi[a] >= node.reach_lo[a] && lo[a] <= node.reach_hi[a])
