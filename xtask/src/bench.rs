@@ -54,30 +54,9 @@ fn report<const D: usize>(
     );
     println!(
         "    state digest {:016x} (equal digests: bit-identical runs)",
-        digest(sim)
+        sph_core::checkpoint::state_digest(sim)
     );
     Ok(())
-}
-
-/// FNV-1a over the bits of every particle's position, velocity, smoothing length, density
-/// and acceleration: an optimisation that keeps every sum's order keeps this digest.
-fn digest<const D: usize>(sim: &Simulation<D>) -> u64 {
-    let p = &sim.particles;
-    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
-    let mut eat = |x: f64| {
-        for byte in x.to_bits().to_le_bytes() {
-            hash = (hash ^ byte as u64).wrapping_mul(0x0100_0000_01b3);
-        }
-    };
-    for i in 0..p.len() {
-        p.position[i].iter().for_each(|&x| eat(x));
-        p.velocity[i].iter().for_each(|&x| eat(x));
-        p.acceleration[i].iter().for_each(|&x| eat(x));
-        eat(p.smoothing_length[i]);
-        eat(p.density[i]);
-        eat(p.av_multiplier[i]);
-    }
-    hash
 }
 
 fn ring_2d(quick: bool) -> anyhow::Result<()> {

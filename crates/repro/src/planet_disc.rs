@@ -16,6 +16,7 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
+use sph_core::checkpoint::{CheckpointKey, engine_digest};
 use sph_core::gravity::{Motion, PointMass};
 use sph_core::{Particles, Simulation, SimulationConfig, Vector, units};
 use std::path::Path;
@@ -342,9 +343,14 @@ pub fn run_case(
     let profile_start = profile_of(&pos, &mass);
     let cfg = exp.engine_config(case);
     let switch = case.switch.build::<2>(case.alpha)?;
+    // A checkpoint resumes only under the same parameters and the same engine arithmetic.
+    let key = CheckpointKey {
+        parameters: &fingerprint,
+        code: engine_digest::<2>(cfg.kernel, case.switch.build::<2>(case.alpha)?)?,
+    };
     let masses = exp.point_masses();
     let (mut sim, resumed_from_years) = if resume && ckpt.exists() {
-        let sim = Simulation::resume(&ckpt, &fingerprint, masses, cfg, switch)?;
+        let sim = Simulation::resume(&ckpt, &key, masses, cfg, switch)?;
         let t = units::code_to_years(sim.time());
         (sim, Some(t))
     } else {
@@ -388,7 +394,7 @@ pub fn run_case(
         }
         let stop = runner::stop_requested() || stop_after_blocks == Some(this_call);
         if b % ck_every == 0 || b == blocks || stop {
-            sim.write_checkpoint(&ckpt, &fingerprint)?;
+            sim.write_checkpoint(&ckpt, &key)?;
         }
         bar.set_position((b as f64 * dt) as u64);
         if stop && b < blocks {

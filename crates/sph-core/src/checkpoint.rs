@@ -6,9 +6,12 @@
 //! integrated body's mass and state, the switch's
 //! own state, and the neighbour tree's topology (its boxes are recomputed from the positions:
 //! the order in which neighbour sums run, and so their round-off, is the tree's). The engine
-//! configuration, point masses and switch come from the experiment again; a fingerprint
-//! string written by the caller (e.g. the experiment's text) is checked on reading, so a
-//! checkpoint is never resumed under other parameters.
+//! configuration, point masses and switch come from the experiment again; a
+//! [`CheckpointKey`] is checked on reading: the caller's spelling of the parameters (e.g.
+//! the experiment's text), so a checkpoint is never resumed under other parameters, and the
+//! [`engine_digest`] of the code that wrote it, so it is never resumed by code whose
+//! arithmetic differs (the continuation would match neither version's uninterrupted run).
+//! Files of versions 1 and 2 predate the code digest; they are read on the parameters alone.
 //!
 //! Format: little-endian binary, a magic word, a version, D, N, then the fields. Files are
 //! written to `<path>.tmp` and renamed, so a checkpoint on disk is always complete.
@@ -23,8 +26,111 @@ use std::path::Path;
 use thiserror::Error;
 
 const MAGIC: &[u8; 8] = b"SPHAVCK1";
-/// Version 2 added the integrated bodies' state; version 1 files (none) are still read.
-const VERSION: u32 = 2;
+/// Version 2 added the integrated bodies' state, version 3 the code digest; files of
+/// versions 1 and 2 are still read.
+const VERSION: u32 = 3;
+
+/// What a checkpoint must match to be resumed.
+#[derive(Debug, Clone, Copy)]
+pub struct CheckpointKey<'a> {
+    /// The run's parameters as the caller spells them (e.g. the experiment's text).
+    pub parameters: &'a str,
+    /// The arithmetic of the code: [`engine_digest`] for the run's kernel and switch.
+    pub code: u64,
+}
+
+/// FNV-1a over the bits of every particle's position, velocity, acceleration, smoothing
+/// length, density and AV multiplier, and of every integrated body's position and velocity:
+/// equal digests mean bit-identical states.
+pub fn state_digest<const D: usize>(sim: &Simulation<D>) -> u64 {
+    let p = &sim.particles;
+    let mut hash: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |x: f64| {
+        for byte in x.to_bits().to_le_bytes() {
+            hash = (hash ^ byte as u64).wrapping_mul(0x0100_0000_01b3);
+        }
+    };
+    for i in 0..p.len() {
+        p.position[i].iter().for_each(|&x| eat(x));
+        p.velocity[i].iter().for_each(|&x| eat(x));
+        p.acceleration[i].iter().for_each(|&x| eat(x));
+        eat(p.smoothing_length[i]);
+        eat(p.density[i]);
+        eat(p.av_multiplier[i]);
+    }
+    for b in sim.bodies().iter().flatten() {
+        b.position.iter().for_each(|&x| eat(x));
+        b.velocity.iter().for_each(|&x| eat(x));
+    }
+    hash
+}
+
+/// The arithmetic of this build of the engine with `kernel` and `switch`: the
+/// [`state_digest`] after a small fixed run that goes through every phase of a step (400 particles
+/// in 2D, 512 in 3D, on a jittered lattice in the unit box with shear and random
+/// velocities, pressure and AV on, a softened body in the middle that feels the gas, block
+/// steps, two blocks). A
+/// change that alters any sum's order or rounding on these paths changes it; it costs
+/// milliseconds.
+pub fn engine_digest<const D: usize>(
+    kernel: crate::Kernel,
+    switch: Box<dyn ViscositySwitch<D>>,
+) -> Result<u64, crate::SphError> {
+    let side: usize = if D == 3 { 8 } else { 20 };
+    let count = side.pow(D as u32);
+    let mut state: u64 = 0x5eed;
+    let mut uniform = || {
+        // SplitMix64.
+        state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = state;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let spacing = 1.0 / side as f64;
+    let mut position = Vec::with_capacity(count);
+    let mut velocity = Vec::with_capacity(count);
+    for k in 0..count {
+        let mut x = Vector::<D>::zeros();
+        let mut r = k;
+        for a in 0..D {
+            x[a] = ((r % side) as f64 + 0.5 + 0.3 * (uniform() - 0.5)) * spacing;
+            r /= side;
+        }
+        let mut v = Vector::<D>::from_fn(|_, _| 0.2 * (uniform() - 0.5));
+        v[0] += 0.5 * (x[1] - 0.5);
+        position.push(x);
+        velocity.push(v);
+    }
+    let particles =
+        crate::Particles::new(position, velocity, vec![1.0 / count as f64; count], 0.1)?;
+    let config = SimulationConfig {
+        kernel,
+        neighbours: if D == 3 { 40.0 } else { 20.0 },
+        pressure: true,
+        sound_speed: crate::eos::SoundSpeed::Uniform { sound_speed: 0.5 },
+        dt_max: 0.02,
+        max_levels: 12,
+        ..Default::default()
+    };
+    let mut middle = [0.0; 3];
+    middle[..D.min(3)].fill(0.5);
+    let centre = PointMass {
+        mass: 0.05,
+        softening: 0.05,
+        motion: crate::gravity::Motion::Integrated {
+            position: middle,
+            velocity: [0.0; 3],
+            feels_gas: true,
+        },
+        accretion_radius: 0.0,
+    };
+    let mut sim = Simulation::new(particles, vec![centre], config, switch)?;
+    for _ in 0..2 {
+        sim.advance_block()?;
+    }
+    Ok(state_digest(&sim))
+}
 
 /// Why a checkpoint could not be written or read.
 #[derive(Debug, Error)]
@@ -40,6 +146,10 @@ pub enum CheckpointError {
         "{path}: written for other parameters (fingerprint differs); remove it or run without --resume"
     )]
     Mismatch { path: String },
+    #[error(
+        "{path}: written by a build whose arithmetic differs (engine digest {saved:016x}, this build {now:016x}); a resumed run would match no uninterrupted one: rerun without --resume, or resume with the build that wrote it"
+    )]
+    CodeChanged { path: String, saved: u64, now: u64 },
     #[error("checkpoints are written at synchronisation points only")]
     NotSynchronised,
 }
@@ -148,7 +258,11 @@ impl Dec<'_> {
 impl<const D: usize> Simulation<D> {
     /// Writes the state to `path` (atomically: `<path>.tmp`, then a rename). Only at a
     /// synchronisation point, i.e. between calls of [`Simulation::advance_block`].
-    pub fn write_checkpoint(&self, path: &Path, fingerprint: &str) -> Result<(), CheckpointError> {
+    pub fn write_checkpoint(
+        &self,
+        path: &Path,
+        key: &CheckpointKey<'_>,
+    ) -> Result<(), CheckpointError> {
         let block = 1u64 << self.config.max_levels;
         if !self.tick.is_multiple_of(block) {
             return Err(CheckpointError::NotSynchronised);
@@ -160,7 +274,8 @@ impl<const D: usize> Simulation<D> {
         e.u32(VERSION);
         e.u32(D as u32);
         e.u64(n as u64);
-        e.bytes(fingerprint.as_bytes());
+        e.bytes(key.parameters.as_bytes());
+        e.u64(key.code);
         e.u64(self.tick);
         e.u32(self.refits_since_build);
         let s = &self.stats;
@@ -235,7 +350,7 @@ impl<const D: usize> Simulation<D> {
     /// with `config`, `point_masses` and a freshly built `switch` (sized by the checkpoint).
     pub fn resume(
         path: &Path,
-        fingerprint: &str,
+        key: &CheckpointKey<'_>,
         point_masses: Vec<PointMass>,
         config: SimulationConfig,
         mut switch: Box<dyn ViscositySwitch<D>>,
@@ -266,8 +381,18 @@ impl<const D: usize> Simulation<D> {
         if n == 0 || n.saturating_mul(8) > data.len() {
             return Err(bad(format!("particle count {n} does not fit the file")));
         }
-        if d.bytes().map_err(&bad)? != fingerprint.as_bytes() {
+        if d.bytes().map_err(&bad)? != key.parameters.as_bytes() {
             return Err(CheckpointError::Mismatch { path: name });
+        }
+        if version >= 3 {
+            let saved = d.u64().map_err(&bad)?;
+            if saved != key.code {
+                return Err(CheckpointError::CodeChanged {
+                    path: name,
+                    saved,
+                    now: key.code,
+                });
+            }
         }
         let mut sim = (|| -> Result<Self, String> {
             let tick = d.u64()?;

@@ -2,6 +2,7 @@
 //! Kepler orbit about the barycentre; momentum and mass exchanged with the gas pairwise;
 //! the bodies' state survives a checkpoint bit for bit.
 mod common;
+use sph_core::checkpoint::CheckpointKey;
 use sph_core::eos::SoundSpeed;
 use sph_core::gravity::{Motion, PointMass};
 use sph_core::switch::NoSwitch;
@@ -253,8 +254,12 @@ fn integrated_bodies_resume_bit_identically_from_a_checkpoint() {
     let dir = std::env::temp_dir().join(format!("sph-bodies-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("bodies.ckpt");
-    first.write_checkpoint(&path, "bodies").unwrap();
-    let mut resumed = Simulation::resume(&path, "bodies", masses, cfg, Box::new(NoSwitch)).unwrap();
+    let key = CheckpointKey {
+        parameters: "bodies",
+        code: 1,
+    };
+    first.write_checkpoint(&path, &key).unwrap();
+    let mut resumed = Simulation::resume(&path, &key, masses, cfg, Box::new(NoSwitch)).unwrap();
     std::fs::remove_dir_all(&dir).unwrap();
     for _ in 0..2 {
         whole.advance_block().unwrap();

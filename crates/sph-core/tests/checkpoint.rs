@@ -1,6 +1,6 @@
 //! A run resumed from a checkpoint is bit-identical to an uninterrupted one.
 mod common;
-use sph_core::checkpoint::CheckpointError;
+use sph_core::checkpoint::{CheckpointError, CheckpointKey, engine_digest};
 use sph_core::eos::SoundSpeed;
 use sph_core::gravity::PointMass;
 use sph_core::particles::divergence;
@@ -98,6 +98,10 @@ fn assert_same(a: &Simulation<2>, b: &Simulation<2>) {
     assert_eq!(a.accreted(), b.accreted());
 }
 
+fn key(parameters: &str, code: u64) -> CheckpointKey<'_> {
+    CheckpointKey { parameters, code }
+}
+
 #[test]
 fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     let (p, cfg, masses) = disc();
@@ -119,14 +123,14 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     let dir = std::env::temp_dir().join(format!("sph-av-ckpt-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("run.ckpt");
-    first.write_checkpoint(&path, "disc v1").unwrap();
+    first.write_checkpoint(&path, &key("disc v1", 7)).unwrap();
     assert!(
         !path.with_extension("tmp").exists(),
         "the temporary file is renamed"
     );
     let mut resumed = Simulation::resume(
         &path,
-        "disc v1",
+        &key("disc v1", 7),
         masses.clone(),
         cfg.clone(),
         Box::new(Memory::default()),
@@ -149,18 +153,106 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     // Another experiment's checkpoint, or a damaged file, is refused with a reason.
     let other = Simulation::resume(
         &path,
-        "disc v2",
+        &key("disc v2", 7),
         masses.clone(),
         cfg.clone(),
         Box::new(Memory::default()),
     );
     assert!(matches!(other, Err(CheckpointError::Mismatch { .. })));
+    // So is one written by code whose arithmetic differs.
+    let changed = Simulation::resume(
+        &path,
+        &key("disc v1", 8),
+        masses.clone(),
+        cfg.clone(),
+        Box::new(Memory::default()),
+    );
+    assert!(
+        matches!(
+            changed,
+            Err(CheckpointError::CodeChanged {
+                saved: 7,
+                now: 8,
+                ..
+            })
+        ),
+        "{:?}",
+        changed.err()
+    );
     let bytes = std::fs::read(&path).unwrap();
     std::fs::write(&path, &bytes[..bytes.len() / 2]).unwrap();
-    let cut = Simulation::resume(&path, "disc v1", masses, cfg, Box::new(Memory::default()));
+    let cut = Simulation::resume(
+        &path,
+        &key("disc v1", 7),
+        masses,
+        cfg,
+        Box::new(Memory::default()),
+    );
     assert!(
         matches!(cut, Err(CheckpointError::Format { .. })),
         "{:?}",
         cut.err()
     );
+}
+
+/// A file of version 2 (before the code digest was recorded) is still resumed, on the
+/// parameters alone, and continues bit-identically: the same checkpoint with the version
+/// set to 2 and the digest's eight bytes taken out.
+#[test]
+fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
+    let (p, cfg, masses) = disc();
+    let mut sim =
+        Simulation::new(p, masses.clone(), cfg.clone(), Box::new(Memory::default())).unwrap();
+    sim.advance_block().unwrap();
+    let dir = std::env::temp_dir().join(format!("sph-av-ckpt-v2-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.ckpt");
+    sim.write_checkpoint(&path, &key("disc", 7)).unwrap();
+    let mut bytes = std::fs::read(&path).unwrap();
+    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 3);
+    bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
+    let at = 8 + 4 + 4 + 8 + 8 + "disc".len();
+    assert_eq!(u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()), 7);
+    bytes.drain(at..at + 8);
+    std::fs::write(&path, &bytes).unwrap();
+    let resumed = Simulation::resume(
+        &path,
+        &key("disc", 99),
+        masses,
+        cfg,
+        Box::new(Memory::default()),
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+    let mut resumed = resumed.unwrap();
+    assert_same(&sim, &resumed);
+    sim.advance_block().unwrap();
+    resumed.advance_block().unwrap();
+    assert_same(&sim, &resumed);
+}
+
+/// The engine digest is a property of the code: the same for the same kernel and switch
+/// (computed twice, on one thread and on two), different for another kernel or switch (the
+/// runs take other paths).
+#[test]
+fn the_engine_digest_repeats_and_tells_kernels_and_switches_apart() {
+    use sph_core::Kernel;
+    use sph_core::switch::NoSwitch;
+    let a = engine_digest::<2>(Kernel::CubicSpline, Box::new(NoSwitch)).unwrap();
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| engine_digest::<2>(Kernel::CubicSpline, Box::new(NoSwitch)).unwrap())
+    };
+    let (b, c) = (on(1), on(2));
+    let wendland = engine_digest::<2>(Kernel::WendlandC2, Box::new(NoSwitch)).unwrap();
+    let memory = engine_digest::<2>(Kernel::CubicSpline, Box::new(Memory::default())).unwrap();
+    let three = engine_digest::<3>(Kernel::CubicSpline, Box::new(NoSwitch)).unwrap();
+    eprintln!("{a:016x} {wendland:016x} {memory:016x} {three:016x}");
+    assert_eq!(a, b);
+    assert_eq!(a, c);
+    assert_ne!(a, wendland);
+    assert_ne!(a, memory);
+    assert_ne!(a, three);
 }
