@@ -34,6 +34,22 @@ pub struct Planet {
     pub softening_hill: f64,
     /// Gas within this many Hill radii of the planet is accreted.
     pub accretion_hill: f64,
+    /// How the planet and the star move (default: a prescribed circle about a fixed star).
+    #[serde(default)]
+    pub motion: PlanetMotion,
+}
+
+/// `[planet] motion`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlanetMotion {
+    /// The star fixed at the origin, the planet on a prescribed circular orbit.
+    #[default]
+    Circular,
+    /// Star and planet integrated as bodies, started on their circular two-body orbit about
+    /// the barycentre at the origin; both feel the gas (the disc's pull and the indirect
+    /// term are then in the dynamics) and take the mass and momentum they accrete.
+    Integrated,
 }
 
 /// `[physics]`.
@@ -209,25 +225,48 @@ impl PlanetExperiment {
         (m, hill)
     }
 
-    /// The star (fixed; the indirect term of the planet's pull on it is neglected) and the
-    /// planet on its circular orbit, Ω = sqrt(G (M_* + M_p)/a³), starting on the +x axis.
+    /// The star and the planet, the planet starting on the +x axis on the circular orbit of
+    /// separation a, Ω = sqrt(G (M_* + M_p)/a³). `Circular`: the star fixed (the indirect
+    /// term of the planet's pull on it is neglected), the planet's orbit prescribed.
+    /// `Integrated`: both bodies, at −M_p/(M_*+M_p) a and +M_*/(M_*+M_p) a with the
+    /// matching velocities Ω times those, so that the barycentre is at rest at the origin.
     pub fn point_masses(&self) -> Vec<PointMass> {
         let (m, hill) = self.planet_mass_and_hill_radius();
+        let m_star = self.disc.star_mass;
         let a = self.planet.orbit_radius;
-        let omega = (units::G * (self.disc.star_mass + m) / a.powi(3)).sqrt();
-        vec![
-            PointMass::star(self.disc.star_mass).with_accretion_radius(self.disc.accretion_radius),
-            PointMass {
-                mass: m,
-                softening: self.planet.softening_hill * hill,
-                motion: Motion::Circular {
-                    radius: a,
-                    angular_velocity: omega,
-                    phase: 0.0,
-                },
-                accretion_radius: self.planet.accretion_hill * hill,
+        let omega = (units::G * (m_star + m) / a.powi(3)).sqrt();
+        let star = PointMass::star(m_star).with_accretion_radius(self.disc.accretion_radius);
+        let planet = PointMass {
+            mass: m,
+            softening: self.planet.softening_hill * hill,
+            motion: Motion::Circular {
+                radius: a,
+                angular_velocity: omega,
+                phase: 0.0,
             },
-        ]
+            accretion_radius: self.planet.accretion_hill * hill,
+        };
+        match self.planet.motion {
+            PlanetMotion::Circular => vec![star, planet],
+            PlanetMotion::Integrated => {
+                let body = |x: f64| Motion::Integrated {
+                    position: [x, 0.0, 0.0],
+                    velocity: [0.0, omega * x, 0.0],
+                    feels_gas: true,
+                };
+                let total = m_star + m;
+                vec![
+                    PointMass {
+                        motion: body(-m / total * a),
+                        ..star
+                    },
+                    PointMass {
+                        motion: body(m_star / total * a),
+                        ..planet
+                    },
+                ]
+            }
+        }
     }
 
     fn engine_config(&self, case: &PlanetCase) -> SimulationConfig {
@@ -407,8 +446,7 @@ pub fn run_case(
         }
     }
     bar.finish();
-    let t = sim.time();
-    let planet_position = sim.point_masses[1].position::<2>(t);
+    let planet_position = sim.point_mass_positions()[1];
     let p = &sim.particles;
     let acc = sim.accreted();
     Ok(PlanetCaseResult {

@@ -207,3 +207,32 @@ fn a_case_resumes_whichever_cases_ran_beside_it() {
     assert!(md.contains("(resumed at 3 yr)"), "{md}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `[planet] motion = "integrated"`: star and planet are bodies about their barycentre, and
+/// both feel the disc. After 6 yr (a fifth of an orbit) the planet is where the two-body
+/// circle puts it, x = M_*/(M_* + M_p) a (cos Ωt, sin Ωt), to within 2 % of a: what moves it
+/// off the circle is the disc's pull, at most M_disc/M_* = 1 % of the star's, and leapfrog's
+/// error at 1/200 of an orbit per step (1e-3 over this time).
+#[test]
+fn an_integrated_planet_follows_its_two_body_orbit() {
+    let mut exp = tiny();
+    exp.planet.motion = repro::planet_disc::PlanetMotion::Integrated;
+    let bar = indicatif::ProgressBar::hidden();
+    let dir = std::env::temp_dir().join(format!("sph-av-test-fig5-int-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let result = run_case(&exp, &exp.cases[0], 5, &dir, false, None, &bar).unwrap();
+    std::fs::remove_dir_all(&dir).unwrap();
+    let (m, _) = exp.planet_mass_and_hill_radius();
+    let (m_star, a) = (exp.disc.star_mass, exp.planet.orbit_radius);
+    let omega = ((m_star + m) / a.powi(3)).sqrt();
+    let t = sph_core::units::years_to_code(exp.physics.duration_years);
+    let r = m_star / (m_star + m) * a;
+    let circle = sph_core::Vector::<2>::new(r * (omega * t).cos(), r * (omega * t).sin());
+    let off = (result.planet_position - circle).norm() / a;
+    eprintln!(
+        "planet at ({:.4}, {:.4}), two-body circle ({:.4}, {:.4}): off by {off:.2e} a",
+        result.planet_position[0], result.planet_position[1], circle[0], circle[1]
+    );
+    // (A planet left at its start would be 1.1 a off: Ωt = 1.19 rad.)
+    assert!(off < 0.02, "{off}");
+}
