@@ -23,7 +23,7 @@ use std::path::Path;
 use switches::SwitchConfig;
 
 /// `[planet]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Planet {
     /// Jupiter masses.
@@ -37,6 +37,23 @@ pub struct Planet {
     /// How the planet and the star move (default: a prescribed circle about a fixed star).
     #[serde(default)]
     pub motion: PlanetMotion,
+}
+
+/// As `#[derive(Debug)]` would print it, but without `motion` while it is the default: the
+/// checkpoint fingerprint is the experiment's Debug text, and checkpoints written before the
+/// field existed (runs of circular orbits) must stay valid.
+impl std::fmt::Debug for Planet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("Planet");
+        d.field("mass_jupiter", &self.mass_jupiter)
+            .field("orbit_radius", &self.orbit_radius)
+            .field("softening_hill", &self.softening_hill)
+            .field("accretion_hill", &self.accretion_hill);
+        if self.motion != PlanetMotion::Circular {
+            d.field("motion", &self.motion);
+        }
+        d.finish()
+    }
 }
 
 /// `[planet] motion`.

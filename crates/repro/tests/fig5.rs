@@ -236,3 +236,26 @@ fn an_integrated_planet_follows_its_two_body_orbit() {
     // (A planet left at its start would be 1.1 a off: Ωt = 1.19 rad.)
     assert!(off < 0.02, "{off}");
 }
+
+/// The checkpoint fingerprint (the experiment's Debug text) spells `[planet]` as before the
+/// `motion` field existed while it is "circular", so older checkpoints of circular runs stay
+/// valid, and names the motion when it is "integrated", so the two never share one.
+#[test]
+fn the_planet_motion_enters_the_fingerprint_only_when_integrated() {
+    let exp = tiny();
+    let circular = format!("{:?}", exp.planet);
+    assert_eq!(
+        circular,
+        format!(
+            "Planet {{ mass_jupiter: {:?}, orbit_radius: {:?}, softening_hill: {:?}, accretion_hill: {:?} }}",
+            exp.planet.mass_jupiter,
+            exp.planet.orbit_radius,
+            exp.planet.softening_hill,
+            exp.planet.accretion_hill
+        )
+    );
+    let mut integrated = exp.clone();
+    integrated.planet.motion = repro::planet_disc::PlanetMotion::Integrated;
+    let text = format!("{:?}", integrated.planet);
+    assert!(text.contains("motion: Integrated"), "{text}");
+}
