@@ -176,6 +176,7 @@ fn read_finished(
             interactions: timing.interactions,
             av_dissipated: f64::NAN,
             phase_seconds: PhaseSeconds::from_array(timing.phase_seconds),
+            untimed_updates: 0,
         };
         let result = read_back_result(
             exp,

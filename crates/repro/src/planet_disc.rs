@@ -322,9 +322,12 @@ pub struct PlanetCaseResult {
     pub substeps: u64,
     pub mean_active_fraction: f64,
     pub resumed_from_years: Option<f64>,
-    /// Wall time per engine phase in this process (drift+predict, tree, density,
-    /// neighbour lists, gradients, switch, forces), seconds.
+    /// Wall time per engine phase (drift+predict, tree, density, neighbour lists,
+    /// gradients, switch, forces), seconds, since t = 0 across resumed sessions (checkpoints
+    /// carry it; one that did not leaves its part out).
     pub phase_seconds: [f64; 7],
+    /// The particle updates since t = 0 that `phase_seconds` times.
+    pub timed_updates: u64,
 }
 
 /// Why a case stopped before its end.
@@ -487,6 +490,7 @@ pub fn run_case(
         mean_active_fraction: active_fraction_sum / this_call.max(1) as f64,
         resumed_from_years,
         phase_seconds: sim.stats().phase_seconds.as_array(),
+        timed_updates: sim.stats().particle_updates - sim.stats().untimed_updates,
     })
 }
 
@@ -860,7 +864,7 @@ pub fn markdown(
     for r in &exp.output.wake_radii {
         s.push_str(&format!(" wake max/mean at {r} au |"));
     }
-    s.push_str(" mean f away | mean f in wake | accreted by planet (M_sun) | by star | particles accreted | updates/s | mean active fraction | wall (s) |\n|---|---|---|");
+    s.push_str(" mean f away | mean f in wake | accreted by planet (M_sun) | by star | particles accreted | updates/s | mean active fraction | engine time (s) |\n|---|---|---|");
     for _ in &exp.output.wake_radii {
         s.push_str("---|");
     }
@@ -876,17 +880,26 @@ pub fn markdown(
         for c in &n.wake_contrast {
             s.push_str(&format!(" {c:.3} |"));
         }
-        // Timings cover the steps this run took: none for a case read back from the
-        // checkpoint at its end.
-        let timing = if r.particle_updates == 0 {
-            "— | — | —".to_owned()
+        // The engine's time since t = 0 over every session of the case, and its rate; the
+        // active fraction of the blocks this process ran ("—" where it ran none).
+        let engine_seconds: f64 = r.phase_seconds.iter().sum();
+        let rate = if r.timed_updates == 0 {
+            "— | ".to_owned()
         } else {
             format!(
-                "{:.3e} | {:.3} | {:.0}",
-                r.particle_updates as f64 / r.wall_seconds.max(1e-9),
-                r.mean_active_fraction,
-                r.wall_seconds
+                "{:.3e} | ",
+                r.timed_updates as f64 / engine_seconds.max(1e-9)
             )
+        };
+        let fraction = if r.particle_updates == 0 {
+            "—".to_owned()
+        } else {
+            format!("{:.3}", r.mean_active_fraction)
+        };
+        let timing = if r.timed_updates == 0 {
+            format!("{rate}{fraction} | —")
+        } else {
+            format!("{rate}{fraction} | {engine_seconds:.0}")
         };
         s.push_str(&format!(
             " {:.3} | {:.3} | {:.3e} | {:.3e} | {} | {timing}{} |\n",
@@ -900,7 +913,7 @@ pub fn markdown(
                 .unwrap_or_default()
         ));
     }
-    s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: the contiguous range about the orbit where Σ/Σ₀ < 1/2. Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake).\n");
+    s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: the contiguous range about the orbit where Σ/Σ₀ < 1/2. Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake). Engine time: the seconds the engine spent stepping the case since t = 0, summed over the sessions that resumed it (a part resumed from a checkpoint that kept no timings is left out, and updates/s is over the timed updates); mean active fraction: of the blocks this process ran.\n");
     s
 }
 
@@ -1057,6 +1070,7 @@ pub fn repro(
         case_particle_updates = (results.iter().map(|r| r.particle_updates as i64).collect::<Vec<i64>>())
         case_mean_active_fraction = (results.iter().map(|r| r.mean_active_fraction).collect::<Vec<f64>>())
         case_phase_seconds = (results.iter().map(|r| r.phase_seconds.to_vec()).collect::<Vec<_>>())
+        case_timed_particle_updates = (results.iter().map(|r| r.timed_updates as i64).collect::<Vec<i64>>())
         case_resumed_from_years = (results.iter().map(|r| r.resumed_from_years.unwrap_or(0.0)).collect::<Vec<f64>>())
         experiment_file = text
     };

@@ -51,6 +51,15 @@ fn an_interrupted_and_resumed_run_is_bit_identical() {
             whole.accreted_planet.to_bits(),
             resumed.accreted_planet.to_bits()
         );
+        // The timings span both sessions: every update since t = 0 is timed (the
+        // uninterrupted run's steps and its initial computation of every particle), though
+        // this process took only those after the resume.
+        assert_eq!(resumed.timed_updates, whole.timed_updates);
+        assert_eq!(
+            whole.timed_updates,
+            whole.particle_updates + exp.disc.particles as u64
+        );
+        assert!(resumed.timed_updates > resumed.particle_updates);
         // Snapshots with the column names SPH tools expect.
         let snap = dir
             .join("snapshots")

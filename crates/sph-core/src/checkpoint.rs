@@ -2,7 +2,8 @@
 //! resumed run is bit-identical to an uninterrupted one.
 //!
 //! What is saved: every particle field, each particle's block level, step start and
-//! half-step velocity, the integer clock, the work counters, the accreted gas, each
+//! half-step velocity, the integer clock, the work counters and the time spent in each
+//! phase (so that a run's speed is known across sessions), the accreted gas, each
 //! integrated body's mass and state, the switch's
 //! own state, and the neighbour tree's topology (its boxes are recomputed from the positions:
 //! the order in which neighbour sums run, and so their round-off, is the tree's). The engine
@@ -283,6 +284,8 @@ impl<const D: usize> Simulation<D> {
         e.u64(s.particle_updates);
         e.u64(s.interactions);
         e.f64(s.av_dissipated);
+        e.f64s(&s.phase_seconds.as_array());
+        e.u64(s.untimed_updates);
         e.u64(self.accreted.len() as u64);
         for a in &self.accreted {
             e.u64(a.particles as u64);
@@ -404,7 +407,18 @@ impl<const D: usize> Simulation<D> {
                 av_dissipated: d.f64()?,
                 ..Default::default()
             };
-            stats.phase_seconds = Default::default();
+            if version >= 3 {
+                let seconds = d.f64s(7)?;
+                stats.phase_seconds = crate::PhaseSeconds::from_array(
+                    seconds
+                        .try_into()
+                        .map_err(|_| "phase times: 7 values expected")?,
+                );
+                stats.untimed_updates = d.u64()?;
+            } else {
+                // Older files kept no timings: the updates so far were not timed.
+                stats.untimed_updates = stats.particle_updates;
+            }
             let masses = d.len(point_masses.len())?;
             if masses != point_masses.len() {
                 return Err(format!(

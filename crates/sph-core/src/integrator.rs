@@ -139,8 +139,13 @@ pub struct StepStats {
     pub interactions: u64,
     /// Energy dissipated by AV, ∫ Σ m_i du_i/dt dt (code units).
     pub av_dissipated: f64,
-    /// Wall time per phase (seconds), summed over threads' common wall clock.
+    /// Wall time per phase (seconds), summed over threads' common wall clock; carried
+    /// across checkpoints.
     pub phase_seconds: PhaseSeconds,
+    /// Particle updates that `phase_seconds` does not cover: those before a resume from a
+    /// checkpoint that kept no timings (0 for a run timed throughout). The run's speed is
+    /// (particle_updates − untimed_updates) / Σ phase_seconds.
+    pub untimed_updates: u64,
 }
 
 /// Where the wall time of the force computation goes.

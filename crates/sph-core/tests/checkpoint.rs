@@ -137,6 +137,13 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     )
     .unwrap();
     assert_same(&first, &resumed);
+    // The timings travel with the state: a run's speed is known across sessions.
+    assert_eq!(
+        first.stats().phase_seconds.as_array(),
+        resumed.stats().phase_seconds.as_array()
+    );
+    assert!(first.stats().phase_seconds.as_array().iter().sum::<f64>() > 0.0);
+    assert_eq!(resumed.stats().untimed_updates, 0);
     for _ in 0..4 {
         resumed.advance_block().unwrap();
     }
@@ -195,9 +202,9 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     );
 }
 
-/// A file of version 2 (before the code digest was recorded) is still resumed, on the
-/// parameters alone, and continues bit-identically: the same checkpoint with the version
-/// set to 2 and the digest's eight bytes taken out.
+/// A file of version 2 (before the code digest and timings were recorded) is still resumed,
+/// on the parameters alone, and continues bit-identically: the same checkpoint with the
+/// version set to 2 and those fields taken out.
 #[test]
 fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     let (p, cfg, masses) = disc();
@@ -214,6 +221,14 @@ fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     let at = 8 + 4 + 4 + 8 + 8 + "disc".len();
     assert_eq!(u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()), 7);
     bytes.drain(at..at + 8);
+    // And the timings (a length and 7 phase times, the untimed updates) that follow the
+    // clock (8), refits (4) and counters (3 × 8 + 8).
+    let timings = at + 8 + 4 + 24 + 8;
+    assert_eq!(
+        u64::from_le_bytes(bytes[timings..timings + 8].try_into().unwrap()),
+        7
+    );
+    bytes.drain(timings..timings + 8 + 7 * 8 + 8);
     std::fs::write(&path, &bytes).unwrap();
     let resumed = Simulation::resume(
         &path,
@@ -225,6 +240,12 @@ fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     std::fs::remove_dir_all(&dir).unwrap();
     let mut resumed = resumed.unwrap();
     assert_same(&sim, &resumed);
+    // It kept no timings: every update so far is untimed.
+    assert_eq!(
+        resumed.stats().untimed_updates,
+        sim.stats().particle_updates
+    );
+    assert_eq!(resumed.stats().phase_seconds.as_array(), [0.0; 7]);
     sim.advance_block().unwrap();
     resumed.advance_block().unwrap();
     assert_same(&sim, &resumed);
