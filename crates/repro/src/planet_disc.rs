@@ -499,7 +499,9 @@ pub fn run_case(
 pub struct PlanetNumbers {
     /// Σ(R_p)/Σ₀(R_p), azimuthally averaged in the bin holding the planet's radius.
     pub gap_depth: f64,
-    /// Radial extent (au) around R_p of the contiguous bins with Σ/Σ₀ < 1/2 (0 if none).
+    /// Radial extent (au) of the gap about R_p: the troughs with Σ/Σ₀ < 1/2 that begin
+    /// within 2 R_H of the orbit on either side, and the co-orbital bins between them
+    /// (0 if there is no trough; see `gap_width`).
     pub gap_width: f64,
     /// max_φ Σ / mean_φ Σ along each wake radius.
     pub wake_contrast: Vec<f64>,
@@ -553,6 +555,42 @@ fn sigma_without(
         .collect()
 }
 
+/// Width (au) of the gap in `ratio` = Σ/Σ₀ on `edges` about the orbit `a`: from the inner
+/// edge of the trough inside the orbit to the outer edge of the trough outside it, a trough
+/// being a run of bins with Σ/Σ₀ < 1/2 that begins within `co_orbital` of `a`; the bins
+/// between the troughs count as gap whatever their Σ (gas on horseshoe orbits and about the
+/// planet fills them). 0 if there is no trough on either side.
+fn gap_width(edges: &[f64], ratio: &[f64], a: f64, co_orbital: f64) -> f64 {
+    let centre = |k: usize| 0.5 * (edges[k] + edges[k + 1]);
+    let near = |k: usize| (centre(k) - a).abs() <= co_orbital;
+    let below = |k: usize| ratio[k] < 0.5;
+    let Some(k_p) = edges.windows(2).position(|w| w[0] <= a && a < w[1]) else {
+        return 0.0;
+    };
+    // Inner trough: the nearest bin below 1/2 at or inside k_p within the co-orbital zone,
+    // then inwards while below.
+    let inner = (0..=k_p).rev().take_while(|&k| near(k)).find(|&k| below(k));
+    let outer = (k_p..ratio.len())
+        .take_while(|&k| near(k))
+        .find(|&k| below(k));
+    if inner.is_none() && outer.is_none() {
+        return 0.0;
+    }
+    let lo = inner.map_or(k_p, |mut k| {
+        while k > 0 && below(k - 1) {
+            k -= 1;
+        }
+        k
+    });
+    let hi = outer.map_or(k_p, |mut k| {
+        while k + 1 < ratio.len() && below(k + 1) {
+            k += 1;
+        }
+        k
+    });
+    edges[hi + 1] - edges[lo]
+}
+
 /// Gap, wakes and AV multiplier of a case. The gap is measured on Σ(R) without the gas
 /// within 2 R_H of the planet (see `sigma_without`). "Away": particles more than 3 au from
 /// the planet and more than 2 au from its orbit in radius; "wake": particles within 3 au
@@ -579,18 +617,7 @@ pub fn numbers(exp: &PlanetExperiment, r: &PlanetCaseResult) -> PlanetNumbers {
         .position(|w| w[0] <= a && a < w[1])
         .unwrap_or(0);
     let gap_depth = ratio[k_p];
-    let (mut lo, mut hi) = (k_p, k_p);
-    let gap_width = if ratio[k_p] < 0.5 {
-        while lo > 0 && ratio[lo - 1] < 0.5 {
-            lo -= 1;
-        }
-        while hi + 1 < ratio.len() && ratio[hi + 1] < 0.5 {
-            hi += 1;
-        }
-        r.profile_end.edges[hi + 1] - r.profile_end.edges[lo]
-    } else {
-        0.0
-    };
+    let gap_width = gap_width(&r.profile_end.edges, &ratio, a, 2.0 * hill);
     let phi_samples = 720;
     let wake_contrast = exp
         .output
@@ -913,7 +940,7 @@ pub fn markdown(
                 .unwrap_or_default()
         ));
     }
-    s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: the contiguous range about the orbit where Σ/Σ₀ < 1/2. Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake). Engine time: the seconds the engine spent stepping the case since t = 0, summed over the sessions that resumed it (a part resumed from a checkpoint that kept no timings is left out, and updates/s is over the timed updates); mean active fraction: of the blocks this process ran.\n");
+    s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: from the inner edge of the trough inside the orbit to the outer edge of the trough outside it (troughs: runs of bins with Σ/Σ₀ < 1/2 that begin within 2 R_H of the orbit; the co-orbital bins between them count as gap whatever their Σ). Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake). Engine time: the seconds the engine spent stepping the case since t = 0, summed over the sessions that resumed it (a part resumed from a checkpoint that kept no timings is left out, and updates/s is over the timed updates); mean active fraction: of the blocks this process ran.\n");
     s
 }
 
@@ -1076,4 +1103,34 @@ pub fn repro(
     };
     std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;
     Ok((md, results))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::gap_width;
+
+    /// Unit bins on [0, 20], the orbit in bin 10 (a = 10.5), co-orbital zone ±1.5 au.
+    fn width(low: &[(usize, f64)]) -> f64 {
+        let edges: Vec<f64> = (0..=20).map(f64::from).collect();
+        let mut ratio = vec![1.0; 20];
+        for &(k, v) in low {
+            ratio[k] = v;
+        }
+        gap_width(&edges, &ratio, 10.5, 1.5)
+    }
+
+    #[test]
+    fn the_gap_spans_both_troughs_and_the_co_orbital_bins_between() {
+        // Troughs at 8-9 and 11-12 about a co-orbital bin at 0.52: 8 to 13 au.
+        let both = [(8, 0.3), (9, 0.4), (10, 0.52), (11, 0.4), (12, 0.3)];
+        assert_eq!(width(&both), 5.0);
+        // The same with the orbit's bin below 1/2: one run, the same width.
+        let run = [(8, 0.3), (9, 0.4), (10, 0.45), (11, 0.4), (12, 0.3)];
+        assert_eq!(width(&run), 5.0);
+        // One trough, outside: from the orbit's bin to its outer edge.
+        assert_eq!(width(&[(11, 0.4), (12, 0.3)]), 3.0);
+        // No trough, or one that begins beyond the co-orbital zone: no gap.
+        assert_eq!(width(&[]), 0.0);
+        assert_eq!(width(&[(13, 0.3), (14, 0.3)]), 0.0);
+    }
 }
