@@ -297,3 +297,72 @@ fn an_integrated_body_with_a_third_component_in_2d_is_refused() {
     assert!(matches!(err, SphError::InvalidParameter { .. }), "{err}");
     assert!(err.to_string().contains("beyond the dimension"), "{err}");
 }
+
+/// The same in 3D, on an orbit inclined by 45° (in the plane of x and (y + z)/√2), for 10
+/// orbits: every component of the body code is dimension-generic. The separation vector
+/// equals a three-line leapfrog of the relative orbit (to 1e-10) and stays in the orbital
+/// plane (its component along the plane's normal (0, 1, −1)/√2 below 1e-12).
+#[test]
+fn an_inclined_two_body_orbit_in_3d_equals_the_reference_leapfrog() {
+    let (m_star, m_planet, a): (f64, f64, f64) = (1.0, 1e-3, 1.0);
+    let total = m_star + m_planet;
+    let v_rel = (total / a).sqrt();
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let body3 = |mass: f64, f: f64| PointMass {
+        mass,
+        softening: 0.0,
+        motion: Motion::Integrated {
+            position: [f * a, 0.0, 0.0],
+            velocity: [0.0, f * v_rel * s, f * v_rel * s],
+            feels_gas: false,
+        },
+        accretion_radius: 0.0,
+    };
+    let masses = vec![
+        body3(m_star, -m_planet / total),
+        body3(m_planet, m_star / total),
+    ];
+    // The gas the engine needs: test particles far out on a lattice.
+    let pos: Vec<Vector<3>> = common::lattice::<3>(4)
+        .into_iter()
+        .map(|x| x + Vector::<3>::repeat(30.0))
+        .collect();
+    let n = pos.len();
+    let p = Particles::new(pos, vec![Vector::<3>::zeros(); n], vec![1e-12; n], 1.0).unwrap();
+    let period = 2.0 * PI * (a.powi(3) / total).sqrt();
+    let cfg = SimulationConfig {
+        neighbours: 20.0,
+        pressure: false,
+        alpha: 0.0,
+        beta: 0.0,
+        orbit_fraction: 1.0 / 200.0,
+        dt_max: period / 16.0,
+        max_levels: 12,
+        ..Default::default()
+    };
+    let mut sim = Simulation::new(p, masses, cfg, Box::new(NoSwitch)).unwrap();
+    for _ in 0..10 * 16 {
+        sim.advance_block().unwrap();
+    }
+    let b: Vec<_> = sim.bodies().iter().map(|b| b.unwrap()).collect();
+    let d = b[1].position - b[0].position;
+    let (mut x, mut v) = (
+        Vector::<3>::new(a, 0.0, 0.0),
+        Vector::<3>::new(0.0, v_rel * s, v_rel * s),
+    );
+    let acc = |x: &Vector<3>| -total / x.norm().powi(3) * x;
+    let dt = period / 256.0;
+    for _ in 0..10 * 256 {
+        v += acc(&x) * (0.5 * dt);
+        x += v * dt;
+        v += acc(&x) * (0.5 * dt);
+    }
+    let normal = Vector::<3>::new(0.0, s, -s);
+    eprintln!(
+        "3D: from the reference {:.2e}, out of the plane {:.2e}",
+        (d - x).norm(),
+        d.dot(&normal).abs()
+    );
+    assert!((d - x).norm() < 1e-10, "{}", (d - x).norm());
+    assert!(d.dot(&normal).abs() < 1e-12);
+}
