@@ -26,7 +26,10 @@ pub enum Motion {
     /// exchanged pairwise), from this initial position and velocity (code units; the first D
     /// components are used, the others must be zero). Accreted gas adds its mass and momentum.
     /// Kick-drift-kick on its own block level, chosen by the orbit criterion on the two-body
-    /// frequencies Ω² = G (M + M_other)/(r² + ε²)^{3/2}.
+    /// frequencies Ω² = G (M + M_other)/(r² + ε²)^{3/2}. With global steps every pull and
+    /// its reaction are kicked together (momentum is conserved to round-off); with block
+    /// steps the body samples the gas's pull at its own step ends while the gas near it is
+    /// kicked on deeper levels, so the exchange is only as exact as that sampling.
     Integrated {
         position: [f64; 3],
         velocity: [f64; 3],
