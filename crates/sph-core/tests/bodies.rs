@@ -68,13 +68,7 @@ fn a_star_and_a_planet_integrated_as_bodies_keep_their_kepler_orbit_for_100_orbi
         [0.0, m_star / total * v_rel],
         false,
     );
-    let (mut pos, mut vel) = (Vec::new(), Vec::new());
-    for k in 0..64 {
-        let (r, phi) = (20.0, 2.0 * PI * k as f64 / 64.0);
-        let v = (total / r).sqrt();
-        pos.push(Vector::<2>::new(r * phi.cos(), r * phi.sin()));
-        vel.push(Vector::<2>::new(-v * phi.sin(), v * phi.cos()));
-    }
+    let (pos, vel) = common::kepler_ring(20.0, 64, total);
     let p = Particles::new(pos, vel, vec![1e-12; 64], 2.0).unwrap();
     let period = 2.0 * PI * (a.powi(3) / total).sqrt();
     let cfg = SimulationConfig {
@@ -183,21 +177,15 @@ fn gas_and_integrated_bodies_exchange_momentum_pairwise() {
 
 /// A particle of mass 1e-3 released at rest at r = 3 falls onto an integrated body of mass 1
 /// at rest (accretion radius 0.5) that feels it; a ring of 64 particles of the same mass
-/// (no pressure or AV: test particles, which the body feels too) orbits outside at r = 1.5. Global steps. The fall attracts the body towards the particle;
-/// when the particle is accreted the body takes its mass and momentum: the total momentum
+/// (no pressure or AV: test particles, which the body feels too) orbits outside at r = 1.5.
+/// Global steps. The fall attracts the body towards the particle; when the particle is
+/// accreted the body takes its mass and momentum: the total momentum
 /// stays 0 to round-off (below 1e-12 of the momentum the particle had when taken) and the
 /// body's mass becomes 1 + 1e-3.
 #[test]
 fn an_integrated_body_accretes_with_mass_and_momentum_conserved() {
-    let mut pos = Vec::new();
-    let mut vel = Vec::new();
     let r_ring: f64 = 1.5;
-    let v = (1.0 / r_ring).sqrt();
-    for k in 0..64 {
-        let phi = 2.0 * PI * k as f64 / 64.0;
-        pos.push(Vector::<2>::new(r_ring * phi.cos(), r_ring * phi.sin()));
-        vel.push(Vector::<2>::new(-v * phi.sin(), v * phi.cos()));
-    }
+    let (mut pos, mut vel) = common::kepler_ring(r_ring, 64, 1.0);
     pos.push(Vector::<2>::new(3.0, 0.0));
     vel.push(Vector::<2>::zeros());
     let mass = vec![1e-3; 65];

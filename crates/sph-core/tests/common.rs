@@ -38,3 +38,19 @@ pub fn random_box<const D: usize>(count: usize, side: f64, seed: u64) -> Vec<Vec
         .map(|_| Vector::<D>::from_fn(|_, _| side * rng.uniform()))
         .collect()
 }
+
+/// `count` particles evenly spaced on a circle of `radius` about the origin, on the circular
+/// orbit about a central `mass` (G = 1): speed sqrt(M/r), anticlockwise. Positions and
+/// velocities.
+pub fn kepler_ring(radius: f64, count: usize, mass: f64) -> (Vec<Vector<2>>, Vec<Vector<2>>) {
+    let v = (mass / radius).sqrt();
+    (0..count)
+        .map(|k| {
+            let phi = 2.0 * std::f64::consts::PI * k as f64 / count as f64;
+            (
+                Vector::<2>::new(radius * phi.cos(), radius * phi.sin()),
+                Vector::<2>::new(-v * phi.sin(), v * phi.cos()),
+            )
+        })
+        .unzip()
+}

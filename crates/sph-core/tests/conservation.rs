@@ -132,16 +132,10 @@ fn a_periodic_box_too_small_for_the_neighbours_is_refused() {
 /// about a unit mass: the outer ring's period is 8 times longer, so block steps put the rings
 /// three levels apart.
 fn kepler(stepping: TimeStepping) -> (f64, f64) {
-    let mut pos = Vec::new();
-    let mut vel = Vec::new();
-    for &r in &[1.0, 4.0] {
-        let v = (1.0_f64 / r).sqrt();
-        for k in 0..64 {
-            let phi = 2.0 * PI * k as f64 / 64.0;
-            pos.push(Vector::<2>::new(r * phi.cos(), r * phi.sin()));
-            vel.push(Vector::<2>::new(-v * phi.sin(), v * phi.cos()));
-        }
-    }
+    let (mut pos, mut vel) = common::kepler_ring(1.0, 64, 1.0);
+    let (outer_pos, outer_vel) = common::kepler_ring(4.0, 64, 1.0);
+    pos.extend(outer_pos);
+    vel.extend(outer_vel);
     let n = pos.len();
     let p = Particles::new(pos, vel, vec![1e-10; n], 0.2).unwrap();
     let period = 2.0 * PI; // at r = 1
@@ -235,15 +229,8 @@ fn bad_parameters_are_typed_errors() {
 /// lines and leaves 4e-2).
 #[test]
 fn a_falling_particle_is_accreted_with_its_mass_and_momentum() {
-    let mut pos = Vec::new();
-    let mut vel = Vec::new();
     let r_ring: f64 = 1.5;
-    let v = (1.0 / r_ring).sqrt();
-    for k in 0..64 {
-        let phi = 2.0 * PI * k as f64 / 64.0;
-        pos.push(Vector::<2>::new(r_ring * phi.cos(), r_ring * phi.sin()));
-        vel.push(Vector::<2>::new(-v * phi.sin(), v * phi.cos()));
-    }
+    let (mut pos, mut vel) = common::kepler_ring(r_ring, 64, 1.0);
     pos.push(Vector::<2>::new(3.0, 0.0));
     vel.push(Vector::<2>::zeros());
     let mut mass = vec![1e-10; 64];
