@@ -538,19 +538,28 @@ impl<const D: usize> Simulation<D> {
                     dt_min,
                 });
             }
-            let mut l = ((self.config.dt_max / want).log2().ceil().max(0.0) as u32).min(max_l);
             let current = self.bodies[k].as_ref().expect("integrated").level;
-            if !initial {
-                while l < current && !self.tick.is_multiple_of(self.step_ticks(l)) {
-                    l += 1;
-                }
-            }
+            let l = self.level_for(want, current, initial);
             let tick = self.tick;
             let b = self.bodies[k].as_mut().expect("integrated");
             b.level = l;
             b.step_start = tick;
         }
         Ok(())
+    }
+
+    /// The block level for a desired step `want` of something now on level `current`: the
+    /// smallest l with dt_max / 2^l <= want (at most max_levels), and, after the first
+    /// step, a larger step only where the clock is aligned to it.
+    fn level_for(&self, want: f64, current: u32, initial: bool) -> u32 {
+        let mut l =
+            ((self.config.dt_max / want).log2().ceil().max(0.0) as u32).min(self.config.max_levels);
+        if !initial {
+            while l < current && !self.tick.is_multiple_of(self.step_ticks(l)) {
+                l += 1;
+            }
+        }
+        l
     }
 
     fn open_body_kick(&mut self, k: usize) {
@@ -795,16 +804,7 @@ impl<const D: usize> Simulation<D> {
                     ),
                 });
             }
-            // Smallest l with dt_max / 2^l <= want.
-            let mut l = (self.config.dt_max / want).log2().ceil().max(0.0) as u32;
-            l = l.min(max_l);
-            if !initial {
-                // Larger steps only where aligned.
-                while l < self.level[i] && !self.tick.is_multiple_of(self.step_ticks(l)) {
-                    l += 1;
-                }
-            }
-            self.level[i] = l;
+            self.level[i] = self.level_for(want, self.level[i], initial);
         }
         if self.config.stepping == TimeStepping::Global {
             let bodies = self.bodies.iter().flatten().map(|b| b.level);
