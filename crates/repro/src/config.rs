@@ -217,6 +217,8 @@ impl Numerics {
             h_tolerance: self.h_tolerance,
             // The paper's discs live in open space.
             periodic_box: None,
+            // Memory order only: changes no physics, only the order of round-off.
+            spatial_reorder: true,
         }
     }
 }

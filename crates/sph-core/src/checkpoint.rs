@@ -51,7 +51,11 @@ pub fn state_digest<const D: usize>(sim: &Simulation<D>) -> u64 {
             hash = (hash ^ byte as u64).wrapping_mul(0x0100_0000_01b3);
         }
     };
-    for i in 0..p.len() {
+    // In the order of the particles' ids, so that renumbering them (the engine's spatial
+    // reorder) leaves the digest as it is: it sees the physics, not the memory layout.
+    let mut by_id: Vec<usize> = (0..p.len()).collect();
+    by_id.sort_unstable_by_key(|&i| p.id[i]);
+    for i in by_id {
         p.position[i].iter().for_each(|&x| eat(x));
         p.velocity[i].iter().for_each(|&x| eat(x));
         p.acceleration[i].iter().for_each(|&x| eat(x));
@@ -515,14 +519,13 @@ impl<const D: usize> Simulation<D> {
             };
             switch.init(n);
             switch.restore(&state)?;
-            let (volume, pressure_term) = (0..n)
+            let pair_factors = (0..n)
                 .map(|i| crate::particles::pair_factors(&particles, i))
-                .unzip();
+                .collect();
             Ok(Simulation {
                 predicted: velocity_half.clone(),
                 neighbours: vec![Vec::new(); n],
-                volume,
-                pressure_term,
+                pair_factors,
                 particles,
                 point_masses,
                 config,

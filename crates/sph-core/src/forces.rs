@@ -10,7 +10,7 @@
 
 use crate::Vector;
 use crate::boundary::Domain;
-use crate::kernel::Kernel;
+use crate::kernel::{Kernel, ScaledKernel};
 use crate::particles::NeighbourView;
 
 /// AV parameters.
@@ -44,9 +44,9 @@ pub fn hydro_force<const D: usize>(
     let hi = p.smoothing_length[i];
     let rho_i = p.density[i];
     let ci = p.sound_speed[i];
-    let pi_term = view.pressure_term[i];
+    let pi_term = view.factors[i].pressure_term;
     let fi = p.av_multiplier[i];
-    let kernel_i = crate::kernel::ScaledKernel::<D>::new(kernel, hi);
+    let kernel_i = ScaledKernel::<D>::with_inverse_h(kernel, view.factors[i].inverse_h);
     let mut acc = Vector::<D>::zeros();
     let mut heat = 0.0;
     let mut vsig = 2.0 * ci;
@@ -58,17 +58,17 @@ pub fn hydro_force<const D: usize>(
             continue;
         }
         let r = r2.sqrt();
-        let unit = rij / r;
+        let inv_r = 1.0 / r;
         let hj = p.smoothing_length[j];
+        let factors_j = view.factors[j];
         let dwi = kernel_i.derivative(r);
-        let dwj = kernel.derivative::<D>(r, hj);
+        let dwj = ScaledKernel::<D>::with_inverse_h(kernel, factors_j.inverse_h).derivative(r);
         let rho_j = p.density[j];
-        let pj_term = view.pressure_term[j];
-        let mut scalar = pi_term * dwi + pj_term * dwj;
+        let mut scalar = pi_term * dwi + factors_j.pressure_term * dwj;
         let vij = vi - velocity[j];
         let vr = vij.dot(&rij);
         let cj = p.sound_speed[j];
-        let approach = vr / r;
+        let approach = vr * inv_r;
         vsig = vsig.max(ci + cj - 3.0 * approach.min(0.0));
         // Π_ij is evaluated for every pair and kept only for approaching ones: whether a
         // neighbour approaches is a coin toss, and a select costs less than a mispredicted
@@ -84,7 +84,7 @@ pub fn hydro_force<const D: usize>(
         let m_j = p.mass[j];
         scalar = select(viscous, scalar + pi_ij * dw_bar, scalar);
         heat = select(viscous, heat + 0.5 * m_j * pi_ij * dw_bar * approach, heat);
-        acc -= (m_j * scalar) * unit;
+        acc -= (m_j * scalar * inv_r) * rij;
     }
     HydroForce {
         acceleration: acc,

@@ -12,7 +12,7 @@
 
 use crate::Matrix;
 use crate::boundary::Domain;
-use crate::kernel::Kernel;
+use crate::kernel::{Kernel, ScaledKernel};
 use crate::particles::NeighbourView;
 
 /// Both gradient estimates of one particle, and of its acceleration.
@@ -42,27 +42,28 @@ pub fn velocity_gradients<const D: usize>(
     let mut dv = Matrix::<D>::zeros();
     let mut da = Matrix::<D>::zeros();
     let mut t = Matrix::<D>::zeros();
-    let kernel_i = crate::kernel::ScaledKernel::<D>::new(kernel, hi);
+    let kernel_i = ScaledKernel::<D>::with_inverse_h(kernel, view.factors[i].inverse_h);
     for &jj in neighbours {
         let j = jj as usize;
         let rij = domain.separation(&xi, &p.position[j]);
-        let r = rij.norm();
-        if r == 0.0 {
+        let r2 = rij.norm_squared();
+        if r2 == 0.0 {
             continue;
         }
-        let unit = rij / r;
+        let r = r2.sqrt();
+        let inv_r = 1.0 / r;
         let vji = velocity[j] - vi;
         let hbar = 0.5 * (hi + p.smoothing_length[j]);
-        let dw_bar = kernel.derivative::<D>(r, hbar);
+        let dw_bar = ScaledKernel::<D>::new(kernel, hbar).derivative(r);
         if dw_bar != 0.0 {
-            g += (view.volume[j] * dw_bar) * vji * unit.transpose();
+            g += (view.factors[j].volume * dw_bar * inv_r) * vji * rij.transpose();
         }
         if !exact {
             continue;
         }
         let dw_i = kernel_i.derivative(r);
         if dw_i != 0.0 {
-            let grad = (p.mass[j] * dw_i) * unit;
+            let grad = (p.mass[j] * dw_i * inv_r) * rij;
             dv += vji * grad.transpose();
             da += (p.acceleration[j] - ai) * grad.transpose();
             t += (-rij) * grad.transpose();

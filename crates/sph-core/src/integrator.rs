@@ -27,7 +27,9 @@ use crate::gradients;
 use crate::gravity::{Body, PointMass};
 use crate::kernel::{Kernel, eta_for_neighbours};
 use crate::neighbours::Tree;
-use crate::particles::{self, NeighbourView, Particles, divergence, retain_by};
+use crate::particles::{
+    self, NeighbourView, PairFactors, Particles, divergence, permute_by, retain_by,
+};
 use crate::switch::{SwitchContext, ViscositySwitch};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -72,6 +74,10 @@ pub struct SimulationConfig {
     /// Lower and upper corners of a box periodic along every axis (D values each); `None`
     /// for open space.
     pub periodic_box: Option<(Vec<f64>, Vec<f64>)>,
+    /// Renumber the particles in spatial order (the leaf order of a tree over their
+    /// positions) at the start of every block, so that neighbours in space stay neighbours
+    /// in memory as the disc shears. A particle's identity is kept in `Particles::id`.
+    pub spatial_reorder: bool,
 }
 
 impl Default for SimulationConfig {
@@ -92,6 +98,7 @@ impl Default for SimulationConfig {
             stepping: TimeStepping::Block,
             h_tolerance: 1e-6,
             periodic_box: None,
+            spatial_reorder: true,
         }
     }
 }
@@ -322,10 +329,9 @@ pub struct Simulation<const D: usize> {
     pub(crate) velocity_half: Vec<Vector<D>>,
     pub(crate) predicted: Vec<Vector<D>>,
     pub(crate) neighbours: Vec<Vec<u32>>,
-    /// m_i/ρ_i and P_i/(Ω_i ρ_i²) as of each particle's last density (see
+    /// m_i/ρ_i, P_i/(Ω_i ρ_i²) and 1/h_i as of each particle's last density (see
     /// [`NeighbourView`]), set with ρ so that a substep costs O(active), not O(N).
-    pub(crate) volume: Vec<f64>,
-    pub(crate) pressure_term: Vec<f64>,
+    pub(crate) pair_factors: Vec<PairFactors>,
     pub(crate) tree: Tree<D>,
     pub(crate) refits_since_build: u32,
     pub(crate) stats: StepStats,
@@ -366,8 +372,7 @@ impl<const D: usize> Simulation<D> {
             level: vec![0; n],
             step_start: vec![0; n],
             neighbours: vec![Vec::new(); n],
-            volume: vec![0.0; n],
-            pressure_term: vec![0.0; n],
+            pair_factors: vec![PairFactors::default(); n],
             tree: Tree::default(),
             refits_since_build: 0,
             stats: StepStats::default(),
@@ -597,6 +602,9 @@ impl<const D: usize> Simulation<D> {
         &mut self,
         observe: &mut dyn FnMut(&Self, &[u32]),
     ) -> Result<(), SphError> {
+        if self.config.spatial_reorder {
+            self.reorder_spatially();
+        }
         let end = self.tick + self.step_ticks(0);
         while self.tick < end {
             let clock = std::time::Instant::now();
@@ -686,6 +694,36 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
+    /// Renumbers the particles in the leaf order of a kd-tree over their current positions
+    /// (see [`crate::particles::spatial_order`]), with every per-particle array, the
+    /// switch's state and the neighbour lists. Called at the start of a block, where every
+    /// particle is synchronised. Differential rotation scatters a disc's neighbours across
+    /// memory within an orbit; on a shuffled ring the neighbour loops take 1.8 times as long
+    /// as in spatial order (2D, 80 000 particles).
+    fn reorder_spatially(&mut self) {
+        let order = particles::spatial_order(&self.particles.position);
+        if order.iter().enumerate().all(|(k, &o)| k == o) {
+            return;
+        }
+        let mut new_index = vec![0u32; order.len()];
+        for (k, &o) in order.iter().enumerate() {
+            new_index[o] = k as u32;
+        }
+        self.particles.permute(&order);
+        self.switch.permute(&order);
+        permute_by(&mut self.level, &order);
+        permute_by(&mut self.step_start, &order);
+        permute_by(&mut self.velocity_half, &order);
+        permute_by(&mut self.predicted, &order);
+        permute_by(&mut self.neighbours, &order);
+        permute_by(&mut self.pair_factors, &order);
+        self.neighbours.par_iter_mut().for_each(|list| {
+            list.iter_mut().for_each(|j| *j = new_index[*j as usize]);
+        });
+        // Indices changed: the next step builds a new tree.
+        self.tree = Tree::default();
+    }
+
     /// Accretion, at the end of every particle's own step: of the particles in `active`
     /// (which have just been kicked to the end of their step), those within the accretion
     /// radius of a point mass are removed (the first such mass in `point_masses` takes it)
@@ -763,8 +801,7 @@ impl<const D: usize> Simulation<D> {
         retain_by(&mut self.velocity_half, &keep);
         retain_by(&mut self.predicted, &keep);
         retain_by(&mut self.neighbours, &keep);
-        retain_by(&mut self.volume, &keep);
-        retain_by(&mut self.pressure_term, &keep);
+        retain_by(&mut self.pair_factors, &keep);
         for list in &mut self.neighbours {
             list.retain(|&j| keep[j as usize]);
             list.iter_mut().for_each(|j| *j = new_index[*j as usize]);
@@ -941,7 +978,7 @@ impl<const D: usize> Simulation<D> {
             part.neighbour_count[i] = s.neighbour_count;
             part.sound_speed[i] = c;
             part.pressure[i] = if cfg.pressure { c * c * s.density } else { 0.0 };
-            (self.volume[i], self.pressure_term[i]) = particles::pair_factors(part, i);
+            self.pair_factors[i] = particles::pair_factors(part, i);
         }
         if self.tick == 0 {
             // Sound speeds of all particles are needed before the first force loop.
@@ -978,8 +1015,11 @@ impl<const D: usize> Simulation<D> {
                 let xi = p.position[i];
                 let hi = p.smoothing_length[i];
                 list.retain(|&j| {
-                    let r = domain.separation(&p.position[j as usize], &xi).norm();
-                    j as usize != i && r < 2.0 * hi.max(p.smoothing_length[j as usize])
+                    let r2 = domain
+                        .separation(&p.position[j as usize], &xi)
+                        .norm_squared();
+                    let reach = 2.0 * hi.max(p.smoothing_length[j as usize]);
+                    j as usize != i && r2 < reach * reach
                 });
                 let radius = states[k].search_radius;
                 match groups.of(k) {
@@ -996,8 +1036,7 @@ impl<const D: usize> Simulation<D> {
         let view = NeighbourView {
             particles: p,
             velocity,
-            volume: &self.volume,
-            pressure_term: &self.pressure_term,
+            factors: &self.pair_factors,
         };
         let grads: Vec<_> = active
             .par_iter()
@@ -1048,8 +1087,7 @@ impl<const D: usize> Simulation<D> {
         let view = NeighbourView {
             particles: p,
             velocity,
-            volume: &self.volume,
-            pressure_term: &self.pressure_term,
+            factors: &self.pair_factors,
         };
         let neighbours = &self.neighbours;
         let masses: Vec<(PointMass, Vector<D>)> = self

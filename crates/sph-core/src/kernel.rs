@@ -137,7 +137,12 @@ impl<const D: usize> ScaledKernel<D> {
     /// Fixes h.
     #[inline]
     pub fn new(kernel: Kernel, h: f64) -> Self {
-        let inv_h = 1.0 / h;
+        Self::with_inverse_h(kernel, 1.0 / h)
+    }
+
+    /// Fixes h by its inverse 1/h (no division).
+    #[inline]
+    pub fn with_inverse_h(kernel: Kernel, inv_h: f64) -> Self {
         let w_scale = kernel.normalisation(D) * inv_h.powi(D as i32);
         Self {
             kernel,

@@ -1,7 +1,8 @@
 //! The particle state, stored as a structure of arrays indexed by particle number.
-//! Indices change only when particles are accreted (removed) by a point mass; `id` is the
-//! particle's number in the initial conditions and never changes, so diagnostics can follow
-//! a particle through a run.
+//! Indices change when particles are accreted (removed) by a point mass and when the engine
+//! puts them back in spatial order (see [`crate::SimulationConfig::spatial_reorder`]); `id`
+//! is the particle's number in the initial conditions and never changes, so diagnostics can
+//! follow a particle through a run.
 
 use crate::error::{SphError, check_range};
 use crate::{Matrix, Vector};
@@ -128,6 +129,28 @@ impl<const D: usize> Particles<D> {
         retain_by(&mut self.av_multiplier, keep);
         retain_by(&mut self.neighbour_count, keep);
     }
+
+    /// Renumbers the particles: the new particle k is the old particle `order[k]`.
+    /// `order` must be a permutation of 0..len.
+    pub fn permute(&mut self, order: &[usize]) {
+        permute_by(&mut self.id, order);
+        permute_by(&mut self.position, order);
+        permute_by(&mut self.velocity, order);
+        permute_by(&mut self.mass, order);
+        permute_by(&mut self.smoothing_length, order);
+        permute_by(&mut self.density, order);
+        permute_by(&mut self.omega, order);
+        permute_by(&mut self.pressure, order);
+        permute_by(&mut self.sound_speed, order);
+        permute_by(&mut self.acceleration, order);
+        permute_by(&mut self.av_heating, order);
+        permute_by(&mut self.velocity_gradient, order);
+        permute_by(&mut self.velocity_gradient_exact, order);
+        permute_by(&mut self.acceleration_gradient_exact, order);
+        permute_by(&mut self.signal_speed, order);
+        permute_by(&mut self.av_multiplier, order);
+        permute_by(&mut self.neighbour_count, order);
+    }
 }
 
 /// Keeps `values[i]` where `keep[i]`, preserving order (for per-particle arrays).
@@ -135,6 +158,13 @@ pub fn retain_by<T>(values: &mut Vec<T>, keep: &[bool]) {
     debug_assert_eq!(values.len(), keep.len());
     let mut k = keep.iter();
     values.retain(|_| *k.next().unwrap_or(&true));
+}
+
+/// Reorders `values`: the new `values[k]` is the old `values[order[k]]` (for per-particle
+/// arrays; `order` a permutation).
+pub fn permute_by<T: Clone>(values: &mut Vec<T>, order: &[usize]) {
+    debug_assert_eq!(values.len(), order.len());
+    *values = order.iter().map(|&k| values[k].clone()).collect();
 }
 
 /// A permutation of particle indices that puts particles close in space close in memory
@@ -151,23 +181,36 @@ pub fn spatial_order<const D: usize>(position: &[Vector<D>]) -> Vec<usize> {
 }
 
 /// What the neighbour sums read of every particle: the state, the velocities predicted to
-/// the current time, and the per-particle factors of the pair terms, computed once per
-/// substep rather than once per pair (the same expressions, so the same bits).
+/// the current time, and the per-particle factors of the pair terms, computed once when a
+/// particle's density is, rather than once per pair.
 #[derive(Clone, Copy)]
 pub struct NeighbourView<'a, const D: usize> {
     pub particles: &'a Particles<D>,
     pub velocity: &'a [Vector<D>],
-    /// m_j/ρ_j.
-    pub volume: &'a [f64],
-    /// P_j/(Ω_j ρ_j²).
-    pub pressure_term: &'a [f64],
+    pub factors: &'a [PairFactors],
 }
 
-/// m_i/ρ_i and P_i/(Ω_i ρ_i²) of particle `i` (see [`NeighbourView`]).
+/// The quotients a pair term needs of particle j, kept together so that one memory access
+/// brings all three.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct PairFactors {
+    /// m_j/ρ_j.
+    pub volume: f64,
+    /// P_j/(Ω_j ρ_j²).
+    pub pressure_term: f64,
+    /// 1/h_j.
+    pub inverse_h: f64,
+}
+
+/// The [`PairFactors`] of particle `i`.
 #[inline]
-pub fn pair_factors<const D: usize>(p: &Particles<D>, i: usize) -> (f64, f64) {
+pub fn pair_factors<const D: usize>(p: &Particles<D>, i: usize) -> PairFactors {
     let rho = p.density[i];
-    (p.mass[i] / rho, p.pressure[i] / (p.omega[i] * rho * rho))
+    PairFactors {
+        volume: p.mass[i] / rho,
+        pressure_term: p.pressure[i] / (p.omega[i] * rho * rho),
+        inverse_h: 1.0 / p.smoothing_length[i],
+    }
 }
 
 /// Divergence of a velocity-gradient tensor: ∇·v = tr G.

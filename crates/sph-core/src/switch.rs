@@ -34,6 +34,11 @@ pub trait ViscositySwitch<const D: usize>: Send + Sync {
     /// (see [`crate::particles::retain_by`]) so that it stays indexed like the particles.
     fn retain(&mut self, _keep: &[bool]) {}
 
+    /// Called when the engine renumbers the particles (new particle k is old particle
+    /// `order[k]`, see [`crate::particles::permute_by`]): a switch with per-particle state
+    /// must reorder it the same way, as it does for [`ViscositySwitch::retain`].
+    fn permute(&mut self, _order: &[usize]) {}
+
     /// The switch's own per-particle state (e.g. α_i), flattened, for checkpoints.
     fn state(&self) -> Vec<f64> {
         Vec::new()

@@ -166,8 +166,10 @@ fn kepler(stepping: TimeStepping) -> (f64, f64) {
     let mut radius_err: f64 = 0.0;
     for _ in 0..100 * 16 {
         sim.advance_block().unwrap();
-        for (i, x) in sim.particles.position.iter().enumerate() {
-            let r0 = if i < 64 { 1.0 } else { 4.0 };
+        // The engine renumbers particles in spatial order; `id` is the initial index.
+        let p = &sim.particles;
+        for (x, &id) in p.position.iter().zip(&p.id) {
+            let r0 = if id < 64 { 1.0 } else { 4.0 };
             radius_err = radius_err.max((x.norm() - r0).abs() / r0);
         }
     }
@@ -265,7 +267,10 @@ fn a_falling_particle_is_accreted_with_its_mass_and_momentum() {
     assert!(p_acc[0] < -free_fall(0.5) && p_acc[0] > -free_fall(0.45));
     assert!(p_acc[1].abs() < 1e-9 * p_acc[0].abs());
     assert_eq!(sim.particles.len(), 64);
-    assert_eq!(sim.particles.id, (0..64).collect::<Vec<u32>>());
+    // The falling particle (id 64) went; the ring's 64 are all there (in spatial order).
+    let mut ids = sim.particles.id.clone();
+    ids.sort_unstable();
+    assert_eq!(ids, (0..64).collect::<Vec<u32>>());
     let worst = sim
         .particles
         .position
