@@ -489,8 +489,12 @@ impl<const D: usize> Simulation<D> {
                     ..*other
                 };
                 a += pair.acceleration(&x, &positions[l]);
-                omega2 +=
-                    pair.omega_squared(&x, &positions[l]) * (me.mass + other.mass) / other.mass;
+                // The pair's relative orbit: G (M_b + M_k)/(|d|² + ε²)^{3/2}.
+                let both = PointMass {
+                    mass: me.mass + other.mass,
+                    ..pair
+                };
+                omega2 += both.omega_squared(&x, &positions[l]);
             }
             let body = self.bodies[k].as_mut().expect("integrated");
             if body.feels_gas {
