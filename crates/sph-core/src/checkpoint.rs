@@ -73,8 +73,8 @@ pub fn state_digest<const D: usize>(sim: &Simulation<D>) -> u64 {
 /// The arithmetic of this build of the engine with `kernel` and `switch`: the
 /// [`state_digest`] after a small fixed run that goes through every phase of a step (400 particles
 /// in 2D, 512 in 3D, on a jittered lattice in the unit box with shear and random
-/// velocities, pressure and AV on, a softened body in the middle that feels the gas, block
-/// steps, two blocks). A
+/// velocities, a locally isothermal sound speed, pressure and AV on, a softened body in the
+/// middle that feels the gas, block steps, two blocks, the particles renumbered at each). A
 /// change that alters any sum's order or rounding on these paths changes it; it costs
 /// milliseconds.
 pub fn engine_digest<const D: usize>(
@@ -113,7 +113,13 @@ pub fn engine_digest<const D: usize>(
         kernel,
         neighbours: if D == 3 { 40.0 } else { 20.0 },
         pressure: true,
-        sound_speed: crate::eos::SoundSpeed::Uniform { sound_speed: 0.5 },
+        // Locally isothermal, so that the power-law path is covered too (the uniform one
+        // is a constant): c from about 2 in the corner at the origin to 0.4 across.
+        sound_speed: crate::eos::SoundSpeed::PowerLaw {
+            sound_speed: 0.5,
+            reference_radius: 0.5,
+            power: 0.5,
+        },
         dt_max: 0.02,
         max_levels: 12,
         ..Default::default()
