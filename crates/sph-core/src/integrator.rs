@@ -27,9 +27,7 @@ use crate::gradients;
 use crate::gravity::{Body, PointMass};
 use crate::kernel::{Kernel, eta_for_neighbours};
 use crate::neighbours::Tree;
-use crate::particles::{
-    self, NeighbourView, PairFactors, Particles, divergence, permute_by, retain_by,
-};
+use crate::particles::{self, NeighbourView, PairFactors, Particles, divergence, reindex_by};
 use crate::switch::{SwitchContext, ViscositySwitch};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -709,23 +707,32 @@ impl<const D: usize> Simulation<D> {
         if order.iter().enumerate().all(|(k, &o)| k == o) {
             return;
         }
-        let mut new_index = vec![0u32; order.len()];
-        for (k, &o) in order.iter().enumerate() {
+        self.reindex_particles(&order);
+    }
+
+    /// Renumbers the particles (the new particle k is the old particle `indices[k]`; those
+    /// not listed are dropped) with every per-particle array, the switch's state and the
+    /// neighbour lists (which lose the dropped particles). Returns each old particle's new
+    /// index (`u32::MAX` if dropped). The next step builds a new tree.
+    fn reindex_particles(&mut self, indices: &[usize]) -> Vec<u32> {
+        let mut new_index = vec![u32::MAX; self.particles.len()];
+        for (k, &o) in indices.iter().enumerate() {
             new_index[o] = k as u32;
         }
-        self.particles.permute(&order);
-        self.switch.permute(&order);
-        permute_by(&mut self.level, &order);
-        permute_by(&mut self.step_start, &order);
-        permute_by(&mut self.velocity_half, &order);
-        permute_by(&mut self.predicted, &order);
-        permute_by(&mut self.neighbours, &order);
-        permute_by(&mut self.pair_factors, &order);
+        self.particles.reindex(indices);
+        self.switch.reindex(indices);
+        reindex_by(&mut self.level, indices);
+        reindex_by(&mut self.step_start, indices);
+        reindex_by(&mut self.velocity_half, indices);
+        reindex_by(&mut self.predicted, indices);
+        reindex_by(&mut self.neighbours, indices);
+        reindex_by(&mut self.pair_factors, indices);
         self.neighbours.par_iter_mut().for_each(|list| {
+            list.retain(|&j| new_index[j as usize] != u32::MAX);
             list.iter_mut().for_each(|j| *j = new_index[*j as usize]);
         });
-        // Indices changed: the next step builds a new tree.
         self.tree = Tree::default();
+        new_index
     }
 
     /// Accretion, at the end of every particle's own step: of the particles in `active`
@@ -790,28 +797,8 @@ impl<const D: usize> Simulation<D> {
                 self.point_masses[k].mass = total;
             }
         }
-        let mut new_index = vec![u32::MAX; n];
-        let mut next = 0u32;
-        for i in 0..n {
-            if keep[i] {
-                new_index[i] = next;
-                next += 1;
-            }
-        }
-        self.particles.retain(&keep);
-        self.switch.retain(&keep);
-        retain_by(&mut self.level, &keep);
-        retain_by(&mut self.step_start, &keep);
-        retain_by(&mut self.velocity_half, &keep);
-        retain_by(&mut self.predicted, &keep);
-        retain_by(&mut self.neighbours, &keep);
-        retain_by(&mut self.pair_factors, &keep);
-        for list in &mut self.neighbours {
-            list.retain(|&j| keep[j as usize]);
-            list.iter_mut().for_each(|j| *j = new_index[*j as usize]);
-        }
-        // Indices changed: the next step builds a new tree.
-        self.tree = Tree::default();
+        let survivors: Vec<usize> = (0..n).filter(|&i| keep[i]).collect();
+        let new_index = self.reindex_particles(&survivors);
         active
             .iter()
             .zip(dt)

@@ -109,62 +109,34 @@ impl<const D: usize> Particles<D> {
         self.position.is_empty()
     }
 
-    /// Keeps the particles with `keep[i]` true, in their order, and drops the others.
-    pub fn retain(&mut self, keep: &[bool]) {
-        retain_by(&mut self.id, keep);
-        retain_by(&mut self.position, keep);
-        retain_by(&mut self.velocity, keep);
-        retain_by(&mut self.mass, keep);
-        retain_by(&mut self.smoothing_length, keep);
-        retain_by(&mut self.density, keep);
-        retain_by(&mut self.omega, keep);
-        retain_by(&mut self.pressure, keep);
-        retain_by(&mut self.sound_speed, keep);
-        retain_by(&mut self.acceleration, keep);
-        retain_by(&mut self.av_heating, keep);
-        retain_by(&mut self.velocity_gradient, keep);
-        retain_by(&mut self.velocity_gradient_exact, keep);
-        retain_by(&mut self.acceleration_gradient_exact, keep);
-        retain_by(&mut self.signal_speed, keep);
-        retain_by(&mut self.av_multiplier, keep);
-        retain_by(&mut self.neighbour_count, keep);
-    }
-
-    /// Renumbers the particles: the new particle k is the old particle `order[k]`.
-    /// `order` must be a permutation of 0..len.
-    pub fn permute(&mut self, order: &[usize]) {
-        permute_by(&mut self.id, order);
-        permute_by(&mut self.position, order);
-        permute_by(&mut self.velocity, order);
-        permute_by(&mut self.mass, order);
-        permute_by(&mut self.smoothing_length, order);
-        permute_by(&mut self.density, order);
-        permute_by(&mut self.omega, order);
-        permute_by(&mut self.pressure, order);
-        permute_by(&mut self.sound_speed, order);
-        permute_by(&mut self.acceleration, order);
-        permute_by(&mut self.av_heating, order);
-        permute_by(&mut self.velocity_gradient, order);
-        permute_by(&mut self.velocity_gradient_exact, order);
-        permute_by(&mut self.acceleration_gradient_exact, order);
-        permute_by(&mut self.signal_speed, order);
-        permute_by(&mut self.av_multiplier, order);
-        permute_by(&mut self.neighbour_count, order);
+    /// Renumbers the particles: the new particle k is the old particle `indices[k]`;
+    /// particles not listed are dropped. Accretion keeps the survivors in their order;
+    /// the spatial renumbering passes a permutation.
+    pub fn reindex(&mut self, indices: &[usize]) {
+        reindex_by(&mut self.id, indices);
+        reindex_by(&mut self.position, indices);
+        reindex_by(&mut self.velocity, indices);
+        reindex_by(&mut self.mass, indices);
+        reindex_by(&mut self.smoothing_length, indices);
+        reindex_by(&mut self.density, indices);
+        reindex_by(&mut self.omega, indices);
+        reindex_by(&mut self.pressure, indices);
+        reindex_by(&mut self.sound_speed, indices);
+        reindex_by(&mut self.acceleration, indices);
+        reindex_by(&mut self.av_heating, indices);
+        reindex_by(&mut self.velocity_gradient, indices);
+        reindex_by(&mut self.velocity_gradient_exact, indices);
+        reindex_by(&mut self.acceleration_gradient_exact, indices);
+        reindex_by(&mut self.signal_speed, indices);
+        reindex_by(&mut self.av_multiplier, indices);
+        reindex_by(&mut self.neighbour_count, indices);
     }
 }
 
-/// Keeps `values[i]` where `keep[i]`, preserving order (for per-particle arrays).
-pub fn retain_by<T>(values: &mut Vec<T>, keep: &[bool]) {
-    debug_assert_eq!(values.len(), keep.len());
-    let mut k = keep.iter();
-    values.retain(|_| *k.next().unwrap_or(&true));
-}
-
-/// Reorders `values`: the new `values[k]` is the old `values[order[k]]` (for per-particle
-/// arrays; `order` a permutation).
-pub fn permute_by<T: Clone>(values: &mut Vec<T>, order: &[usize]) {
-    debug_assert_eq!(values.len(), order.len());
-    *values = order.iter().map(|&k| values[k].clone()).collect();
+/// The same renumbering for one per-particle array: the new `values[k]` is the old
+/// `values[indices[k]]` (see [`Particles::reindex`]).
+pub fn reindex_by<T: Clone>(values: &mut Vec<T>, indices: &[usize]) {
+    *values = indices.iter().map(|&k| values[k].clone()).collect();
 }
 
 /// A permutation of particle indices that puts particles close in space close in memory

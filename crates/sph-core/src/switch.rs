@@ -30,14 +30,12 @@ pub trait ViscositySwitch<const D: usize>: Send + Sync {
     /// per-particle state can size it.
     fn init(&mut self, _particle_count: usize) {}
 
-    /// Called when particles are accreted: keep the state of particles with `keep[i]`
-    /// (see [`crate::particles::retain_by`]) so that it stays indexed like the particles.
-    fn retain(&mut self, _keep: &[bool]) {}
-
-    /// Called when the engine renumbers the particles (new particle k is old particle
-    /// `order[k]`, see [`crate::particles::permute_by`]): a switch with per-particle state
-    /// must reorder it the same way, as it does for [`ViscositySwitch::retain`].
-    fn permute(&mut self, _order: &[usize]) {}
+    /// Called when the engine renumbers the particles: when a point mass accretes some
+    /// (the survivors keep their order) and at every block, when it puts them in spatial
+    /// order. The new particle k is the old particle `indices[k]`; a switch with
+    /// per-particle state renumbers it the same way (see
+    /// [`crate::particles::reindex_by`]), so that it stays indexed like the particles.
+    fn reindex(&mut self, _indices: &[usize]) {}
 
     /// The switch's own per-particle state (e.g. α_i), flattened, for checkpoints.
     fn state(&self) -> Vec<f64> {

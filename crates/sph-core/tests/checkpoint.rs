@@ -28,8 +28,8 @@ impl ViscositySwitch<2> for Memory {
             .then(|| self.0 = state.to_vec())
             .ok_or_else(|| "wrong length".into())
     }
-    fn retain(&mut self, keep: &[bool]) {
-        sph_core::particles::retain_by(&mut self.0, keep);
+    fn reindex(&mut self, indices: &[usize]) {
+        sph_core::particles::reindex_by(&mut self.0, indices);
     }
     fn update(&mut self, ctx: &SwitchContext<'_, 2>, active: &[u32], _dt: &[f64]) -> Vec<f64> {
         let p = ctx.particles;

@@ -18,7 +18,7 @@ use sph_core::Kernel;
 use sph_core::Matrix;
 use sph_core::error::{SphError, check_range};
 use sph_core::particles::divergence;
-use sph_core::particles::{permute_by, retain_by};
+use sph_core::particles::reindex_by;
 use sph_core::switch::{SwitchContext, ViscositySwitch};
 
 /// Parameters of the Cullen-Dehnen switch.
@@ -139,13 +139,9 @@ impl<const D: usize> ViscositySwitch<D> for CullenDehnen {
         self.alpha = vec![self.params.alpha_min; n];
         self.alpha_loc = vec![0.0; n];
     }
-    fn retain(&mut self, keep: &[bool]) {
-        retain_by(&mut self.alpha, keep);
-        retain_by(&mut self.alpha_loc, keep);
-    }
-    fn permute(&mut self, order: &[usize]) {
-        permute_by(&mut self.alpha, order);
-        permute_by(&mut self.alpha_loc, order);
+    fn reindex(&mut self, indices: &[usize]) {
+        reindex_by(&mut self.alpha, indices);
+        reindex_by(&mut self.alpha_loc, indices);
     }
     /// α_i followed by α_loc,i.
     fn state(&self) -> Vec<f64> {

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use sph_core::error::{SphError, check_range};
 use sph_core::particles::divergence;
-use sph_core::particles::{permute_by, retain_by};
+use sph_core::particles::reindex_by;
 use sph_core::switch::{SwitchContext, ViscositySwitch};
 
 /// Parameters of TDV.
@@ -101,11 +101,8 @@ impl<const D: usize> ViscositySwitch<D> for Tdv {
     fn init(&mut self, n: usize) {
         self.alpha = vec![self.params.initial_alpha.unwrap_or(self.params.alpha_floor); n];
     }
-    fn retain(&mut self, keep: &[bool]) {
-        retain_by(&mut self.alpha, keep);
-    }
-    fn permute(&mut self, order: &[usize]) {
-        permute_by(&mut self.alpha, order);
+    fn reindex(&mut self, indices: &[usize]) {
+        reindex_by(&mut self.alpha, indices);
     }
     fn state(&self) -> Vec<f64> {
         self.alpha.clone()
