@@ -43,7 +43,7 @@ fn report<const D: usize>(
     );
     let ph = after.phase_seconds;
     println!(
-        "    time (s): drift+predict {:.2}, tree {:.2}, density+h {:.2}, neighbour lists {:.2}, gradients {:.2}, switch {:.2}, forces+kick {:.2}",
+        "    time (s): drift+predict {:.3}, tree {:.3}, density+h {:.3}, neighbour lists and gradients {:.3}, storing gradients {:.3}, switch {:.3}, forces+kick {:.3}",
         ph.drift_and_predict - before.phase_seconds.drift_and_predict,
         ph.tree - before.phase_seconds.tree,
         ph.density - before.phase_seconds.density,
@@ -221,9 +221,23 @@ fn compare_trees<const D: usize>(name: &str, sim: &Simulation<D>) {
     );
 }
 
-pub fn run(threads: Option<usize>, quick: bool) -> anyhow::Result<()> {
+/// The two benchmark cases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Case {
+    /// The paper's 2D ring, global steps.
+    Ring2d,
+    /// The 3D disc, block steps.
+    Disc3d,
+}
+
+pub fn run(threads: Option<usize>, quick: bool, case: Option<Case>) -> anyhow::Result<()> {
     repro::runner::with_threads(threads, || -> anyhow::Result<()> {
-        ring_2d(quick)?;
-        disc_3d(quick)
+        if case != Some(Case::Disc3d) {
+            ring_2d(quick)?;
+        }
+        if case != Some(Case::Ring2d) {
+            disc_3d(quick)?;
+        }
+        Ok(())
     })?
 }

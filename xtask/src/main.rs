@@ -64,6 +64,9 @@ enum Command {
         /// Fewer particles and steps, for a quick check.
         #[arg(long)]
         quick: bool,
+        /// Run one case only (default: both).
+        #[arg(long, value_enum)]
+        case: Option<bench::Case>,
     },
 }
 
@@ -174,7 +177,11 @@ fn main() -> anyhow::Result<()> {
                 run_one(f, &root, &opts)?;
             }
         }
-        Command::Bench { threads, quick } => bench::run(threads, quick)?,
+        Command::Bench {
+            threads,
+            quick,
+            case,
+        } => bench::run(threads, quick, case)?,
     }
     Ok(())
 }
