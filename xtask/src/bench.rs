@@ -43,7 +43,7 @@ fn report<const D: usize>(
     );
     let ph = after.phase_seconds;
     println!(
-        "    time (s): drift+predict {:.3}, tree {:.3}, density+h {:.3}, neighbour lists and gradients {:.3}, storing gradients {:.3}, switch {:.3}, forces+kick {:.3}",
+        "    time (s): drift+predict {:.3}, tree {:.3}, density+h {:.3}, neighbour lists {:.3}, gradients {:.3}, switch {:.3}, forces+kick {:.3}",
         ph.drift_and_predict - before.phase_seconds.drift_and_predict,
         ph.tree - before.phase_seconds.tree,
         ph.density - before.phase_seconds.density,
