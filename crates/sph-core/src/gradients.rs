@@ -23,16 +23,42 @@ pub struct Gradients<const D: usize> {
     pub acceleration_exact: Matrix<D>,
 }
 
-/// Computes the gradients of particle `i` over `neighbours` (i excluded); the linearly
-/// exact ones only if `exact` (zeros otherwise).
+impl<const D: usize> Gradients<D> {
+    /// No estimate computed.
+    pub fn zeros() -> Self {
+        Self {
+            kernel_estimate: Matrix::zeros(),
+            exact: Matrix::zeros(),
+            acceleration_exact: Matrix::zeros(),
+        }
+    }
+}
+
+/// Which estimates a step computes (each costs a pass of kernel derivatives).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Wanted {
+    pub kernel_estimate: bool,
+    pub exact: bool,
+}
+
+impl Wanted {
+    /// Whether any estimate is wanted.
+    pub fn any(self) -> bool {
+        self.kernel_estimate || self.exact
+    }
+}
+
+/// Computes the gradients of particle `i` over `neighbours` (i excluded): those `wanted`,
+/// zeros for the others.
 pub fn velocity_gradients<const D: usize>(
     kernel: Kernel,
     domain: &Domain<D>,
     view: &NeighbourView<'_, D>,
     i: usize,
     neighbours: &[u32],
-    exact: bool,
+    wanted: Wanted,
 ) -> Gradients<D> {
+    let exact = wanted.exact;
     let (p, velocity) = (view.particles, view.velocity);
     let xi = p.position[i];
     let vi = velocity[i];
@@ -54,9 +80,11 @@ pub fn velocity_gradients<const D: usize>(
         let inv_r = 1.0 / r;
         let vji = velocity[j] - vi;
         let hbar = 0.5 * (hi + p.smoothing_length[j]);
-        let dw_bar = ScaledKernel::<D>::new(kernel, hbar).derivative(r);
-        if dw_bar != 0.0 {
-            g += (view.factors[j].volume * dw_bar * inv_r) * vji * rij.transpose();
+        if wanted.kernel_estimate {
+            let dw_bar = ScaledKernel::<D>::new(kernel, hbar).derivative(r);
+            if dw_bar != 0.0 {
+                g += (view.factors[j].volume * dw_bar * inv_r) * vji * rij.transpose();
+            }
         }
         if !exact {
             continue;

@@ -847,21 +847,22 @@ impl<const D: usize> Simulation<D> {
 
     /// Recomputes h, ρ, ∇v, the switch and accelerations of the active particles, using the
     /// predicted velocities; returns their desired time steps.
-    /// The linearly exact gradients are computed if `exact_gradients` or the switch asks.
+    /// Each gradient estimate is computed if the switch asks for it (the kernel estimate
+    /// also for `av_only_where_converging`), and both if `all_gradients`.
     fn compute(
         &mut self,
         active: &[u32],
         dt: &[f64],
-        exact_gradients: bool,
+        all_gradients: bool,
     ) -> Result<Vec<f64>, SphError> {
         // The velocities the sums read: the initial ones at t = 0, else the predicted ones,
         // moved out of `self` for the computation (not copied) and put back after it.
         if self.tick == 0 {
             let velocity = self.particles.velocity.clone();
-            return self.compute_with(active, dt, exact_gradients, &velocity);
+            return self.compute_with(active, dt, all_gradients, &velocity);
         }
         let velocity = std::mem::take(&mut self.predicted);
-        let result = self.compute_with(active, dt, exact_gradients, &velocity);
+        let result = self.compute_with(active, dt, all_gradients, &velocity);
         self.predicted = velocity;
         result
     }
@@ -871,10 +872,15 @@ impl<const D: usize> Simulation<D> {
         &mut self,
         active: &[u32],
         dt: &[f64],
-        exact_gradients: bool,
+        all_gradients: bool,
         velocity: &[Vector<D>],
     ) -> Result<Vec<f64>, SphError> {
-        let exact_gradients = exact_gradients || self.switch.needs_exact_gradients();
+        let wanted = gradients::Wanted {
+            kernel_estimate: all_gradients
+                || self.switch.needs_kernel_gradients()
+                || self.config.av_only_where_converging,
+            exact: all_gradients || self.switch.needs_exact_gradients(),
+        };
         let cfg = self.config.clone();
         let domain = self.domain;
         let n = self.particles.len();
@@ -1033,14 +1039,13 @@ impl<const D: usize> Simulation<D> {
             .par_iter()
             .zip(lists.par_iter())
             .map(|(&i, list)| {
-                gradients::velocity_gradients(
-                    cfg.kernel,
-                    &domain,
-                    &view,
-                    i as usize,
-                    list,
-                    exact_gradients,
-                )
+                if wanted.any() {
+                    gradients::velocity_gradients(
+                        cfg.kernel, &domain, &view, i as usize, list, wanted,
+                    )
+                } else {
+                    gradients::Gradients::zeros()
+                }
             })
             .collect();
         for ((&i, list), g) in active.iter().zip(lists).zip(grads) {

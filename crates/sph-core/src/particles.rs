@@ -32,9 +32,12 @@ pub struct Particles<const D: usize> {
     pub acceleration: Vec<Vector<D>>,
     /// Rate of AV heating du_i/dt (code units), kept even for an isothermal gas.
     pub av_heating: Vec<f64>,
-    /// Kernel estimate of the velocity gradient, G_ab = Σ_j (m_j/ρ_j)(v_j − v_i)_a ∂_b W_ij.
+    /// Kernel estimate of the velocity gradient, G_ab = Σ_j (m_j/ρ_j)(v_j − v_i)_a ∂_b W_ij;
+    /// zeros in a step whose switch does not read it (see
+    /// [`crate::switch::ViscositySwitch::needs_kernel_gradients`]).
     pub velocity_gradient: Vec<Matrix<D>>,
-    /// Linearly exact velocity gradient of Cullen & Dehnen (2010), Eq. (18).
+    /// Linearly exact velocity gradient of Cullen & Dehnen (2010), Eq. (18); zeros unless
+    /// the switch reads it.
     pub velocity_gradient_exact: Vec<Matrix<D>>,
     /// Linearly exact gradient of the acceleration, for d(∇·v)/dt in Cullen & Dehnen.
     pub acceleration_gradient_exact: Vec<Matrix<D>>,

@@ -55,6 +55,14 @@ pub trait ViscositySwitch<const D: usize>: Send + Sync {
         }
     }
 
+    /// Whether the switch reads the kernel estimate of the velocity gradient
+    /// (`velocity_gradient`, the paper's Eqs. 4-5). For a switch that does not, the engine
+    /// skips that sum (unless `av_only_where_converging` needs it, and in
+    /// [`crate::Simulation::refresh`]) and `velocity_gradient` holds zeros.
+    fn needs_kernel_gradients(&self) -> bool {
+        true
+    }
+
     /// Whether the switch reads the linearly exact gradients (`velocity_gradient_exact`,
     /// `acceleration_gradient_exact`). They cost as much again as the kernel estimate, so
     /// the engine computes them only for a switch that asks (and in
@@ -75,6 +83,9 @@ pub struct NoSwitch;
 impl<const D: usize> ViscositySwitch<D> for NoSwitch {
     fn name(&self) -> &str {
         "none"
+    }
+    fn needs_kernel_gradients(&self) -> bool {
+        false
     }
     fn update(&mut self, _ctx: &SwitchContext<'_, D>, active: &[u32], _dt: &[f64]) -> Vec<f64> {
         vec![1.0; active.len()]

@@ -71,3 +71,40 @@ fn kernel_estimate_of_div_and_curl_on_a_lattice() {
         }
     }
 }
+
+#[test]
+fn kernel_estimate_is_summed_only_where_something_reads_it() {
+    // NoSwitch reads no gradient, so a step leaves the kernel estimate at zero; with AV
+    // gated on ∇·v < 0 the step needs it and sums it (the lattice field of the test above).
+    let a = Matrix::<2>::new(0.3, -1.1, 0.7, -0.4);
+    let pos = common::lattice::<2>(30);
+    let n = pos.len();
+    let vel: Vec<Vector<2>> = pos.iter().map(|x| a * x).collect();
+    let start = |gated: bool| {
+        let p = Particles::new(pos.clone(), vel.clone(), vec![1.0; n], 1.0).unwrap();
+        let cfg = SimulationConfig {
+            pressure: false,
+            av_only_where_converging: gated,
+            ..Default::default()
+        };
+        Simulation::new(p, vec![], cfg, Box::new(NoSwitch)).unwrap()
+    };
+    let ungated = start(false);
+    assert!(
+        ungated
+            .particles
+            .velocity_gradient
+            .iter()
+            .all(|g| g.norm() == 0.0)
+    );
+    let gated = start(true);
+    let mut checked = 0;
+    for i in 0..n {
+        if interior(&gated.particles.position[i], 5.0, 24.0) {
+            let div = divergence(&gated.particles.velocity_gradient[i]);
+            assert!((div - a.trace()).abs() < 0.01 * a.norm(), "div {div}");
+            checked += 1;
+        }
+    }
+    assert!(checked > 300);
+}

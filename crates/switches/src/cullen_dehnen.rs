@@ -129,6 +129,9 @@ impl CullenDehnen {
 }
 
 impl<const D: usize> ViscositySwitch<D> for CullenDehnen {
+    fn needs_kernel_gradients(&self) -> bool {
+        false
+    }
     fn name(&self) -> &str {
         "CD10"
     }

@@ -144,6 +144,9 @@ impl Nk {
 }
 
 impl<const D: usize> ViscositySwitch<D> for Nk {
+    fn needs_kernel_gradients(&self) -> bool {
+        false
+    }
     fn name(&self) -> &str {
         "NK"
     }
