@@ -59,21 +59,21 @@ pub fn hydro_force<const D: usize>(
         }
         let r = r2.sqrt();
         let inv_r = 1.0 / r;
-        let hj = p.smoothing_length[j];
         let factors_j = view.factors[j];
+        let hj = factors_j.smoothing_length;
         let dwi = kernel_i.derivative(r);
         let dwj = ScaledKernel::<D>::with_inverse_h(kernel, factors_j.inverse_h).derivative(r);
-        let rho_j = p.density[j];
+        let rho_j = factors_j.density;
         let mut scalar = pi_term * dwi + factors_j.pressure_term * dwj;
         let vij = vi - velocity[j];
         let vr = vij.dot(&rij);
-        let cj = p.sound_speed[j];
+        let cj = factors_j.sound_speed;
         let approach = vr * inv_r;
         vsig = vsig.max(ci + cj - 3.0 * approach.min(0.0));
         // Π_ij is evaluated for every pair and kept only for approaching ones: whether a
         // neighbour approaches is a coin toss, and a select costs less than a mispredicted
         // branch.
-        let alpha_ij = visc.alpha * 0.5 * (fi + p.av_multiplier[j]);
+        let alpha_ij = visc.alpha * 0.5 * (fi + factors_j.av_multiplier);
         let hbar = 0.5 * (hi + hj);
         let mu = hbar * vr / (r2 + 0.01 * hbar * hbar);
         let cbar = 0.5 * (ci + cj);
@@ -81,7 +81,7 @@ pub fn hydro_force<const D: usize>(
         let pi_ij = (-alpha_ij * cbar * mu + visc.beta * mu * mu) / rhobar;
         let dw_bar = 0.5 * (dwi + dwj);
         let viscous = vr < 0.0 && (alpha_ij > 0.0 || visc.beta > 0.0);
-        let m_j = p.mass[j];
+        let m_j = factors_j.mass;
         scalar = select(viscous, scalar + pi_ij * dw_bar, scalar);
         heat = select(viscous, heat + 0.5 * m_j * pi_ij * dw_bar * approach, heat);
         acc -= (m_j * scalar * inv_r) * rij;

@@ -79,7 +79,7 @@ pub fn velocity_gradients<const D: usize>(
         let r = r2.sqrt();
         let inv_r = 1.0 / r;
         let vji = velocity[j] - vi;
-        let hbar = 0.5 * (hi + p.smoothing_length[j]);
+        let hbar = 0.5 * (hi + view.factors[j].smoothing_length);
         if wanted.kernel_estimate {
             let dw_bar = ScaledKernel::<D>::new(kernel, hbar).derivative(r);
             if dw_bar != 0.0 {
@@ -91,7 +91,7 @@ pub fn velocity_gradients<const D: usize>(
         }
         let dw_i = kernel_i.derivative(r);
         if dw_i != 0.0 {
-            let grad = (p.mass[j] * dw_i * inv_r) * rij;
+            let grad = (view.factors[j].mass * dw_i * inv_r) * rij;
             dv += vji * grad.transpose();
             da += (p.acceleration[j] - ai) * grad.transpose();
             t += (-rij) * grad.transpose();

@@ -980,7 +980,9 @@ impl<const D: usize> Simulation<D> {
         if self.tick == 0 {
             // Sound speeds of all particles are needed before the first force loop.
             for i in 0..n {
-                self.particles.sound_speed[i] = cfg.sound_speed.at(&self.particles.position[i]);
+                let c = cfg.sound_speed.at(&self.particles.position[i]);
+                self.particles.sound_speed[i] = c;
+                self.pair_factors[i].sound_speed = c;
             }
         }
         self.tree.refresh_h_max(&self.particles.smoothing_length);
@@ -1070,7 +1072,9 @@ impl<const D: usize> Simulation<D> {
             let i = i as usize;
             let gated = cfg.av_only_where_converging
                 && divergence(&self.particles.velocity_gradient[i]) > 0.0;
-            self.particles.av_multiplier[i] = if gated { 0.0 } else { f };
+            let f = if gated { 0.0 } else { f };
+            self.particles.av_multiplier[i] = f;
+            self.pair_factors[i].av_multiplier = f;
         }
         lap(&mut phases.switch);
 

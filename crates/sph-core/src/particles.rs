@@ -165,9 +165,12 @@ pub struct NeighbourView<'a, const D: usize> {
     pub factors: &'a [PairFactors],
 }
 
-/// The quotients a pair term needs of particle j, kept together so that one memory access
-/// brings all three.
+/// What a pair term reads of particle j besides its position and velocity, copied together
+/// into one cache line (64 bytes) when j's density is computed, so that a neighbour costs
+/// one memory access rather than one per field. It mirrors the fields of [`Particles`]
+/// (the AV multiplier is copied when the switch sets it).
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[repr(C, align(64))]
 pub struct PairFactors {
     /// m_j/ρ_j.
     pub volume: f64,
@@ -175,6 +178,16 @@ pub struct PairFactors {
     pub pressure_term: f64,
     /// 1/h_j.
     pub inverse_h: f64,
+    /// h_j.
+    pub smoothing_length: f64,
+    /// ρ_j.
+    pub density: f64,
+    /// c_j.
+    pub sound_speed: f64,
+    /// m_j.
+    pub mass: f64,
+    /// f_j, the switch's AV multiplier.
+    pub av_multiplier: f64,
 }
 
 /// The [`PairFactors`] of particle `i`.
@@ -185,6 +198,11 @@ pub fn pair_factors<const D: usize>(p: &Particles<D>, i: usize) -> PairFactors {
         volume: p.mass[i] / rho,
         pressure_term: p.pressure[i] / (p.omega[i] * rho * rho),
         inverse_h: 1.0 / p.smoothing_length[i],
+        smoothing_length: p.smoothing_length[i],
+        density: rho,
+        sound_speed: p.sound_speed[i],
+        mass: p.mass[i],
+        av_multiplier: p.av_multiplier[i],
     }
 }
 
