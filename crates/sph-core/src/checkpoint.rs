@@ -532,6 +532,9 @@ impl<const D: usize> Simulation<D> {
                 predicted: velocity_half.clone(),
                 neighbours: vec![Vec::new(); n],
                 pair_factors,
+                // As every block starts them (see `Simulation::density_tick`).
+                smoothing_length_rate: vec![0.0; n],
+                density_tick: vec![tick; n],
                 particles,
                 point_masses,
                 config,

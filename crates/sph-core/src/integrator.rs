@@ -304,6 +304,20 @@ impl LeafGroups {
     }
 }
 
+/// `list.retain(keep)` without a branch per element: each element is written to the next
+/// free slot and the slot advanced by the test's outcome. A neighbour candidate passes the
+/// symmetric-list test three times in four, at random, and `retain`'s branch on it was a
+/// tenth of the 3D bench (perf).
+fn retain_unbranched(list: &mut Vec<u32>, keep: impl Fn(u32) -> bool) {
+    let mut len = 0;
+    for k in 0..list.len() {
+        let j = list[k];
+        list[len] = j;
+        len += usize::from(keep(j));
+    }
+    list.truncate(len);
+}
+
 /// The smallest box holding every point.
 fn bounding_box<const D: usize>(points: impl Iterator<Item = Vector<D>>) -> (Vector<D>, Vector<D>) {
     points.fold(
@@ -330,6 +344,13 @@ pub struct Simulation<const D: usize> {
     /// m_i/ρ_i, P_i/(Ω_i ρ_i²) and 1/h_i as of each particle's last density (see
     /// [`NeighbourView`]), set with ρ so that a substep costs O(active), not O(N).
     pub(crate) pair_factors: Vec<PairFactors>,
+    /// dh_i/dt over the interval between particle i's last two density solves in this
+    /// block (zero before its first), and the tick of the last one: the first guess of its
+    /// next solve extrapolates h along it. Both are reset at every block, when every
+    /// particle has just been solved (rate 0, tick now), so that a block's arithmetic
+    /// depends only on the state at its start, which a checkpoint holds.
+    pub(crate) smoothing_length_rate: Vec<f64>,
+    pub(crate) density_tick: Vec<u64>,
     pub(crate) tree: Tree<D>,
     pub(crate) refits_since_build: u32,
     pub(crate) stats: StepStats,
@@ -371,6 +392,8 @@ impl<const D: usize> Simulation<D> {
             step_start: vec![0; n],
             neighbours: vec![Vec::new(); n],
             pair_factors: vec![PairFactors::default(); n],
+            smoothing_length_rate: vec![0.0; n],
+            density_tick: vec![0; n],
             tree: Tree::default(),
             refits_since_build: 0,
             stats: StepStats::default(),
@@ -607,6 +630,8 @@ impl<const D: usize> Simulation<D> {
         if self.config.spatial_reorder {
             self.reorder_spatially();
         }
+        self.smoothing_length_rate.fill(0.0);
+        self.density_tick.fill(self.tick);
         let end = self.tick + self.step_ticks(0);
         while self.tick < end {
             let clock = std::time::Instant::now();
@@ -727,6 +752,8 @@ impl<const D: usize> Simulation<D> {
         reindex_by(&mut self.predicted, indices);
         reindex_by(&mut self.neighbours, indices);
         reindex_by(&mut self.pair_factors, indices);
+        reindex_by(&mut self.smoothing_length_rate, indices);
+        reindex_by(&mut self.density_tick, indices);
         self.neighbours.par_iter_mut().for_each(|list| {
             list.retain(|&j| new_index[j as usize] != u32::MAX);
             list.iter_mut().for_each(|j| *j = new_index[*j as usize]);
@@ -891,12 +918,12 @@ impl<const D: usize> Simulation<D> {
             clock = now;
         };
         let mut phases = self.stats.phase_seconds;
-        // The tree is rebuilt when the build is cheap against the work (an eighth or more of
-        // the particles active), at synchronisation points, and at least every 16 substeps;
-        // in between it is refitted to the drifted positions (see `Tree::refit`).
+        // The tree is rebuilt at synchronisation points and at least every 16 substeps; in
+        // between it is refitted to the drifted positions (see `Tree::refit`). (Rebuilding
+        // also whenever an eighth or more of the particles were active cost 4 % of the 2D
+        // bench and 5 % of the 3D one, and made no query measurably faster.)
         let rebuild = self.tree.is_empty()
             || self.tick.is_multiple_of(self.step_ticks(0))
-            || 8 * active.len() >= n
             || self.refits_since_build >= 16;
         if rebuild {
             self.tree = Tree::build(&self.particles.position, &self.particles.smoothing_length);
@@ -922,6 +949,21 @@ impl<const D: usize> Simulation<D> {
             .iter()
             .map(|&i| std::mem::take(&mut self.neighbours[i as usize]))
             .collect();
+        // The first guess of each solve: h extrapolated along its rate of change over the
+        // particle's last step, h + (dh/dt) Δt, kept within 5 % of h (Newton then needs
+        // fewer iterations: measured 6 % off the 3D bench's density phase, 5 % in 2D).
+        let tick_len = self.tick_length();
+        let since_last_solve =
+            |sim: &Self, i: usize| (sim.tick - sim.density_tick[i]) as f64 * tick_len;
+        let h_guess: Vec<f64> = active
+            .iter()
+            .map(|&i| {
+                let i = i as usize;
+                let h = self.particles.smoothing_length[i];
+                let guess = h + self.smoothing_length_rate[i] * since_last_solve(self, i);
+                guess.clamp(0.95 * h, 1.05 * h)
+            })
+            .collect();
         let p = &self.particles;
         let tree = &self.tree;
         // In open space the tree is walked once per leaf's group of active particles, not
@@ -931,7 +973,7 @@ impl<const D: usize> Simulation<D> {
             let (lo, hi) = bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
             let radius = members
                 .iter()
-                .map(|&k| density::search_radius(p.smoothing_length[active[k] as usize]))
+                .map(|&k| density::search_radius(h_guess[k]))
                 .fold(0.0, f64::max);
             let mut leaves = Vec::new();
             tree.leaves_near(&lo, &hi, radius, &mut leaves);
@@ -951,7 +993,7 @@ impl<const D: usize> Simulation<D> {
                         &p.position,
                         &p.mass,
                         i,
-                        p.smoothing_length[i],
+                        h_guess[k],
                         &params,
                         groups.of(k).map(|g| density::NearLeaves {
                             leaves: &near[g].0,
@@ -968,7 +1010,14 @@ impl<const D: usize> Simulation<D> {
         for (&i, s) in active.iter().zip(&states) {
             let i = i as usize;
             let c = cfg.sound_speed.at(&self.particles.position[i]);
+            let elapsed = since_last_solve(self, i);
             let part = &mut self.particles;
+            self.smoothing_length_rate[i] = if elapsed > 0.0 {
+                (s.smoothing_length - part.smoothing_length[i]) / elapsed
+            } else {
+                0.0
+            };
+            self.density_tick[i] = self.tick;
             part.smoothing_length[i] = s.smoothing_length;
             part.density[i] = s.density;
             part.omega[i] = s.omega;
@@ -1013,7 +1062,7 @@ impl<const D: usize> Simulation<D> {
                 let i = i as usize;
                 let xi = p.position[i];
                 let hi = p.smoothing_length[i];
-                list.retain(|&j| {
+                retain_unbranched(list, |j| {
                     let r2 = domain
                         .separation(&p.position[j as usize], &xi)
                         .norm_squared();
