@@ -255,8 +255,11 @@ pub(crate) fn domain_of<const D: usize>(config: &SimulationConfig) -> Result<Dom
 /// Active particles grouped by the tree leaf that holds them, so that one walk of the tree
 /// serves every member of a group (the members are neighbours in space).
 struct LeafGroups {
-    /// Per group, the positions in `active` of its members.
-    members: Vec<Vec<usize>>,
+    /// The positions in `active` of every group's members, group after group (groups in
+    /// leaf order, members in `active` order), in one array rather than one per group.
+    members: Vec<usize>,
+    /// Group g's members are `members[start[g]..start[g + 1]]`.
+    start: Vec<usize>,
     /// Per position in `active`, its group; empty when grouping is off.
     group_of: Vec<u32>,
 }
@@ -268,6 +271,7 @@ impl LeafGroups {
         if !enabled {
             return Self {
                 members: Vec::new(),
+                start: vec![0],
                 group_of: Vec::new(),
             };
         }
@@ -278,19 +282,20 @@ impl LeafGroups {
             .collect();
         keyed.sort_unstable();
         let mut group_of = vec![0u32; active.len()];
-        let members: Vec<Vec<usize>> = keyed
-            .chunk_by(|a, b| a.0 == b.0)
-            .enumerate()
-            .map(|(g, run)| {
-                run.iter()
-                    .map(|&(_, k)| {
-                        group_of[k] = g as u32;
-                        k
-                    })
-                    .collect()
-            })
-            .collect();
-        Self { members, group_of }
+        let mut start = vec![0];
+        for (at, &(leaf, k)) in keyed.iter().enumerate() {
+            if at > 0 && leaf != keyed[at - 1].0 {
+                start.push(at);
+            }
+            group_of[k] = (start.len() - 1) as u32;
+        }
+        start.push(keyed.len());
+        let members = keyed.into_iter().map(|(_, k)| k).collect();
+        Self {
+            members,
+            start,
+            group_of,
+        }
     }
 
     /// The group of the particle at position `k` in `active`.
@@ -300,7 +305,10 @@ impl LeafGroups {
 
     /// `f(members)` for every group, in parallel, in group order.
     fn map<T: Send>(&self, f: impl Fn(&[usize]) -> T + Sync + Send) -> Vec<T> {
-        self.members.par_iter().map(|m| f(m)).collect()
+        (0..self.start.len() - 1)
+            .into_par_iter()
+            .map(|g| f(&self.members[self.start[g]..self.start[g + 1]]))
+            .collect()
     }
 }
 
@@ -341,8 +349,9 @@ pub struct Simulation<const D: usize> {
     pub(crate) velocity_half: Vec<Vector<D>>,
     pub(crate) predicted: Vec<Vector<D>>,
     pub(crate) neighbours: Vec<Vec<u32>>,
-    /// m_i/ρ_i, P_i/(Ω_i ρ_i²) and 1/h_i as of each particle's last density (see
-    /// [`NeighbourView`]), set with ρ so that a substep costs O(active), not O(N).
+    /// What a pair term reads of particle i (m_i/ρ_i, P_i/(Ω_i ρ_i²), 1/h_i, h_i, ρ_i, c_i,
+    /// m_i, f_i) as of its last density and switch (see [`NeighbourView`]), set with ρ so
+    /// that a substep costs O(active), not O(N).
     pub(crate) pair_factors: Vec<PairFactors>,
     /// dh_i/dt over the interval between particle i's last two density solves in this
     /// block (zero before its first), and the tick of the last one: the first guess of its
@@ -975,7 +984,9 @@ impl<const D: usize> Simulation<D> {
                 .iter()
                 .map(|&k| density::search_radius(h_guess[k]))
                 .fold(0.0, f64::max);
-            let mut leaves = Vec::new();
+            // Sized for the usual few dozen leaves: one allocation per group, not a doubling
+            // series.
+            let mut leaves = Vec::with_capacity(64);
             tree.leaves_near(&lo, &hi, radius, &mut leaves);
             (leaves, radius)
         });
@@ -1050,7 +1061,7 @@ impl<const D: usize> Simulation<D> {
                 .iter()
                 .map(|&k| states[k].search_radius)
                 .fold(f64::INFINITY, f64::min);
-            let mut leaves = Vec::new();
+            let mut leaves = Vec::with_capacity(64);
             tree.leaves_reaching(&lo, &hi, radius, &mut leaves);
             leaves
         });
