@@ -532,9 +532,8 @@ impl<const D: usize> Simulation<D> {
                 predicted: velocity_half.clone(),
                 neighbours: vec![Vec::new(); n],
                 pair_factors,
-                // As every block starts them (see `Simulation::density_tick`).
+                // As every block starts it (see `Simulation::smoothing_length_rate`).
                 smoothing_length_rate: vec![0.0; n],
-                density_tick: vec![tick; n],
                 particles,
                 point_masses,
                 config,

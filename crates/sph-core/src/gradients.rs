@@ -79,8 +79,8 @@ pub fn velocity_gradients<const D: usize>(
         let r = r2.sqrt();
         let inv_r = 1.0 / r;
         let vji = velocity[j] - vi;
-        let hbar = 0.5 * (hi + view.factors[j].smoothing_length);
         if wanted.kernel_estimate {
+            let hbar = 0.5 * (hi + view.factors[j].smoothing_length);
             let dw_bar = ScaledKernel::<D>::new(kernel, hbar).derivative(r);
             if dw_bar != 0.0 {
                 g += (view.factors[j].volume * dw_bar * inv_r) * vji * rij.transpose();

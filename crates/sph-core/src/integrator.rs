@@ -353,13 +353,11 @@ pub struct Simulation<const D: usize> {
     /// m_i, f_i) as of its last density and switch (see [`NeighbourView`]), set with ρ so
     /// that a substep costs O(active), not O(N).
     pub(crate) pair_factors: Vec<PairFactors>,
-    /// dh_i/dt over the interval between particle i's last two density solves in this
-    /// block (zero before its first), and the tick of the last one: the first guess of its
-    /// next solve extrapolates h along it. Both are reset at every block, when every
-    /// particle has just been solved (rate 0, tick now), so that a block's arithmetic
-    /// depends only on the state at its start, which a checkpoint holds.
+    /// dh_i/dt over particle i's last step in this block (zero before its first): the
+    /// first guess of its next density solve extrapolates h along it over the step that
+    /// ends there. Reset at every block, so that a block's arithmetic depends only on the
+    /// state at its start, which a checkpoint holds.
     pub(crate) smoothing_length_rate: Vec<f64>,
-    pub(crate) density_tick: Vec<u64>,
     pub(crate) tree: Tree<D>,
     pub(crate) refits_since_build: u32,
     pub(crate) stats: StepStats,
@@ -402,7 +400,6 @@ impl<const D: usize> Simulation<D> {
             neighbours: vec![Vec::new(); n],
             pair_factors: vec![PairFactors::default(); n],
             smoothing_length_rate: vec![0.0; n],
-            density_tick: vec![0; n],
             tree: Tree::default(),
             refits_since_build: 0,
             stats: StepStats::default(),
@@ -640,7 +637,6 @@ impl<const D: usize> Simulation<D> {
             self.reorder_spatially();
         }
         self.smoothing_length_rate.fill(0.0);
-        self.density_tick.fill(self.tick);
         let end = self.tick + self.step_ticks(0);
         while self.tick < end {
             let clock = std::time::Instant::now();
@@ -762,7 +758,6 @@ impl<const D: usize> Simulation<D> {
         reindex_by(&mut self.neighbours, indices);
         reindex_by(&mut self.pair_factors, indices);
         reindex_by(&mut self.smoothing_length_rate, indices);
-        reindex_by(&mut self.density_tick, indices);
         self.neighbours.par_iter_mut().for_each(|list| {
             list.retain(|&j| new_index[j as usize] != u32::MAX);
             list.iter_mut().for_each(|j| *j = new_index[*j as usize]);
@@ -959,17 +954,17 @@ impl<const D: usize> Simulation<D> {
             .map(|&i| std::mem::take(&mut self.neighbours[i as usize]))
             .collect();
         // The first guess of each solve: h extrapolated along its rate of change over the
-        // particle's last step, h + (dh/dt) Δt, kept within 5 % of h (Newton then needs
-        // fewer iterations: measured 6 % off the 3D bench's density phase, 5 % in 2D).
-        let tick_len = self.tick_length();
-        let since_last_solve =
-            |sim: &Self, i: usize| (sim.tick - sim.density_tick[i]) as f64 * tick_len;
+        // particle's last step, h + (dh/dt) Δt with Δt the step that ends now (the time
+        // since its last solve), kept within 5 % of h (Newton then needs fewer iterations:
+        // measured 6 % off the 3D bench's density phase, 5 % in 2D).
+        let step_of = |k: usize| dt.get(k).copied().unwrap_or(0.0);
         let h_guess: Vec<f64> = active
             .iter()
-            .map(|&i| {
+            .enumerate()
+            .map(|(k, &i)| {
                 let i = i as usize;
                 let h = self.particles.smoothing_length[i];
-                let guess = h + self.smoothing_length_rate[i] * since_last_solve(self, i);
+                let guess = h + self.smoothing_length_rate[i] * step_of(k);
                 guess.clamp(0.95 * h, 1.05 * h)
             })
             .collect();
@@ -1018,17 +1013,16 @@ impl<const D: usize> Simulation<D> {
                 },
             )
             .collect::<Result<Vec<_>, SphError>>()?;
-        for (&i, s) in active.iter().zip(&states) {
+        for (k, (&i, s)) in active.iter().zip(&states).enumerate() {
             let i = i as usize;
             let c = cfg.sound_speed.at(&self.particles.position[i]);
-            let elapsed = since_last_solve(self, i);
+            let elapsed = step_of(k);
             let part = &mut self.particles;
             self.smoothing_length_rate[i] = if elapsed > 0.0 {
                 (s.smoothing_length - part.smoothing_length[i]) / elapsed
             } else {
                 0.0
             };
-            self.density_tick[i] = self.tick;
             part.smoothing_length[i] = s.smoothing_length;
             part.density[i] = s.density;
             part.omega[i] = s.omega;
