@@ -1091,19 +1091,19 @@ impl<const D: usize> Simulation<D> {
             velocity,
             factors: &self.pair_factors,
         };
-        let grads: Vec<_> = active
-            .par_iter()
-            .zip(lists.par_iter())
-            .map(|(&i, list)| {
-                if wanted.any() {
+        let grads: Vec<_> = if wanted.any() {
+            active
+                .par_iter()
+                .zip(lists.par_iter())
+                .map(|(&i, list)| {
                     gradients::velocity_gradients(
                         cfg.kernel, &domain, &view, i as usize, list, wanted,
                     )
-                } else {
-                    gradients::Gradients::zeros()
-                }
-            })
-            .collect();
+                })
+                .collect()
+        } else {
+            vec![gradients::Gradients::zeros(); active.len()]
+        };
         for ((&i, list), g) in active.iter().zip(lists).zip(grads) {
             let i = i as usize;
             self.neighbours[i] = list;
