@@ -53,10 +53,23 @@ pub struct NearLeaves<'a> {
     pub radius: f64,
 }
 
+/// Buffers of one thread's density solves: the last gather's candidates (their indices, i
+/// included, distances and masses) and the per-candidate terms of the sums.
+#[derive(Debug, Default)]
+pub struct Scratch {
+    pub indices: Vec<u32>,
+    distance: Vec<f64>,
+    mass: Vec<f64>,
+    /// m_j W(r_ij, h)
+    weighted_kernel: Vec<f64>,
+    /// m_j ∂W(r_ij, h)/∂h
+    weighted_dh: Vec<f64>,
+}
+
 /// Solves for h_i, ρ_i and Ω_i of particle `i`, starting from `h_guess`. On return
-/// `scratch` holds the last gather: the candidates' indices (i included) and their
-/// (distance, mass). A gather that `near` covers is served from it (the same candidates
-/// in the same order as a walk of the tree).
+/// `scratch.indices` holds the last gather: the candidates' indices (i included). A gather
+/// that `near` covers is served from it (the same candidates in the same order as a walk
+/// of the tree).
 #[allow(clippy::too_many_arguments)]
 pub fn solve<const D: usize>(
     tree: &Tree<D>,
@@ -67,7 +80,7 @@ pub fn solve<const D: usize>(
     h_guess: f64,
     params: &DensityParams,
     near: Option<NearLeaves<'_>>,
-    scratch: &mut (Vec<u32>, Vec<(f64, f64)>),
+    scratch: &mut Scratch,
 ) -> Result<DensityState, SphError> {
     let x = position[i];
     let m_i = mass[i];
@@ -75,9 +88,9 @@ pub fn solve<const D: usize>(
     let mut h = h_guess;
     let (mut lo, mut hi) = (0.0_f64, f64::INFINITY);
     let mut iterations = 0;
-    let (indices, candidates) = scratch;
     'search: loop {
         let radius = search_radius(h);
+        let indices = &mut scratch.indices;
         indices.clear();
         match near {
             Some(near) if domain.period.is_none() && radius <= near.radius => {
@@ -85,11 +98,22 @@ pub fn solve<const D: usize>(
             }
             _ => domain.for_images(&x, radius, |image| tree.gather(image, radius, indices))?,
         }
-        candidates.clear();
-        candidates.extend(indices.iter().map(|&p| {
-            let j = p as usize;
-            (domain.separation(&position[j], &x).norm(), mass[j])
-        }));
+        let n = indices.len();
+        scratch.distance.clear();
+        scratch.distance.extend(
+            indices
+                .iter()
+                .map(|&p| domain.separation(&position[p as usize], &x).norm_squared()),
+        );
+        for r in scratch.distance.iter_mut() {
+            *r = r.sqrt();
+        }
+        scratch.mass.clear();
+        scratch
+            .mass
+            .extend(indices.iter().map(|&p| mass[p as usize]));
+        scratch.weighted_kernel.resize(n, 0.0);
+        scratch.weighted_dh.resize(n, 0.0);
         loop {
             iterations += 1;
             if iterations > params.max_iterations {
@@ -99,13 +123,12 @@ pub fn solve<const D: usize>(
                     h,
                 });
             }
+            kernel_terms::<D>(params.kernel, h, scratch);
             let (mut rho, mut drho_dh, mut count) = (0.0, 0.0, 0u32);
-            let kernel = crate::kernel::ScaledKernel::<D>::new(params.kernel, h);
-            for &(r, m) in candidates.iter() {
-                let (w, _, dw_dh) = kernel.all(r);
-                rho += m * w;
-                drho_dh += m * dw_dh;
-                count += u32::from(r < 2.0 * h);
+            for k in 0..n {
+                rho += scratch.weighted_kernel[k];
+                drho_dh += scratch.weighted_dh[k];
+                count += u32::from(scratch.distance[k] < 2.0 * h);
             }
             let target = m_i * eta_d / h.powi(D as i32);
             let f = rho - target;
@@ -139,5 +162,114 @@ pub fn solve<const D: usize>(
                 continue 'search;
             }
         }
+    }
+}
+
+/// Fills `scratch.weighted_kernel` and `scratch.weighted_dh` with m_j W(r_ij, h) and
+/// m_j ∂W/∂h for every candidate: one straight-line loop over arrays, which the compiler
+/// turns into vector instructions (four candidates at a time where the processor has
+/// AVX2). Each term's arithmetic is that of a scalar loop, so the sums that follow, taken
+/// in candidate order, are the same to the last bit whatever the vector width.
+fn kernel_terms<const D: usize>(kernel: Kernel, h: f64, scratch: &mut Scratch) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the processor has just been found to support AVX2.
+        return unsafe { kernel_terms_avx2::<D>(kernel, h, scratch) };
+    }
+    kernel_terms_for_kernel::<D>(kernel, h, scratch)
+}
+
+/// [`kernel_terms`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn kernel_terms_avx2<const D: usize>(kernel: Kernel, h: f64, scratch: &mut Scratch) {
+    kernel_terms_for_kernel::<D>(kernel, h, scratch)
+}
+
+/// One copy of the loop per kernel, so that the kernel's shape is known inside it.
+#[inline(always)]
+fn kernel_terms_for_kernel<const D: usize>(kernel: Kernel, h: f64, scratch: &mut Scratch) {
+    match kernel {
+        Kernel::CubicSpline => kernel_terms_with::<D>(Kernel::CubicSpline, h, scratch),
+        Kernel::WendlandC2 => kernel_terms_with::<D>(Kernel::WendlandC2, h, scratch),
+        Kernel::WendlandC4 => kernel_terms_with::<D>(Kernel::WendlandC4, h, scratch),
+    }
+}
+
+#[inline(always)]
+fn kernel_terms_with<const D: usize>(kernel: Kernel, h: f64, scratch: &mut Scratch) {
+    let kernel = crate::kernel::ScaledKernel::<D>::new(kernel, h);
+    let n = scratch.distance.len();
+    let (r, m) = (&scratch.distance[..n], &scratch.mass[..n]);
+    let (w_out, dh_out) = (
+        &mut scratch.weighted_kernel[..n],
+        &mut scratch.weighted_dh[..n],
+    );
+    for k in 0..n {
+        let (w, _, dw_dh) = kernel.all(r[k]);
+        w_out[k] = m[k] * w;
+        dh_out[k] = m[k] * dw_dh;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::kernel::ScaledKernel;
+
+    /// The density sums' terms as a plain loop: the array loop (portable and as dispatched
+    /// to this processor) must give the same bits.
+    fn terms_equal_plain_loop<const D: usize>() {
+        let mut state = 3u64;
+        let mut uniform = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let h = 0.7;
+        // 61 candidates (not a multiple of any vector width), some beyond the support 2h.
+        let distance: Vec<f64> = (0..61).map(|_| 1.6 * uniform()).collect();
+        let mass: Vec<f64> = (0..61).map(|_| 0.5 + uniform()).collect();
+        for kernel in [Kernel::CubicSpline, Kernel::WendlandC2, Kernel::WendlandC4] {
+            let scaled = ScaledKernel::<D>::new(kernel, h);
+            let plain: Vec<(f64, f64)> = distance
+                .iter()
+                .zip(&mass)
+                .map(|(&r, &m)| {
+                    let (w, _, dw_dh) = scaled.all(r);
+                    (m * w, m * dw_dh)
+                })
+                .collect();
+            assert!(plain.iter().any(|t| t.0 == 0.0) && plain.iter().any(|t| t.0 > 0.0));
+            for dispatched in [false, true] {
+                let mut scratch = Scratch {
+                    distance: distance.clone(),
+                    mass: mass.clone(),
+                    weighted_kernel: vec![0.0; distance.len()],
+                    weighted_dh: vec![0.0; distance.len()],
+                    ..Scratch::default()
+                };
+                if dispatched {
+                    kernel_terms::<D>(kernel, h, &mut scratch);
+                } else {
+                    kernel_terms_for_kernel::<D>(kernel, h, &mut scratch);
+                }
+                for (k, &(w, dh)) in plain.iter().enumerate() {
+                    assert_eq!(scratch.weighted_kernel[k].to_bits(), w.to_bits());
+                    assert_eq!(scratch.weighted_dh[k].to_bits(), dh.to_bits());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn density_terms_give_the_plain_loops_bits_in_2d() {
+        terms_equal_plain_loop::<2>();
+    }
+
+    #[test]
+    fn density_terms_give_the_plain_loops_bits_in_3d() {
+        terms_equal_plain_loop::<3>();
     }
 }

@@ -989,29 +989,26 @@ impl<const D: usize> Simulation<D> {
             .par_iter()
             .enumerate()
             .zip(lists.par_iter_mut())
-            .map_init(
-                || (Vec::new(), Vec::new()),
-                |buf, ((k, &i), list)| {
-                    let i = i as usize;
-                    let state = density::solve(
-                        tree,
-                        &domain,
-                        &p.position,
-                        &p.mass,
-                        i,
-                        h_guess[k],
-                        &params,
-                        groups.of(k).map(|g| density::NearLeaves {
-                            leaves: &near[g].0,
-                            radius: near[g].1,
-                        }),
-                        buf,
-                    )?;
-                    list.clear();
-                    list.extend_from_slice(&buf.0);
-                    Ok(state)
-                },
-            )
+            .map_init(density::Scratch::default, |buf, ((k, &i), list)| {
+                let i = i as usize;
+                let state = density::solve(
+                    tree,
+                    &domain,
+                    &p.position,
+                    &p.mass,
+                    i,
+                    h_guess[k],
+                    &params,
+                    groups.of(k).map(|g| density::NearLeaves {
+                        leaves: &near[g].0,
+                        radius: near[g].1,
+                    }),
+                    buf,
+                )?;
+                list.clear();
+                list.extend_from_slice(&buf.indices);
+                Ok(state)
+            })
             .collect::<Result<Vec<_>, SphError>>()?;
         for (k, (&i, s)) in active.iter().zip(&states).enumerate() {
             let i = i as usize;

@@ -13,8 +13,27 @@
 
 use crate::Vector;
 
-/// Particles per leaf.
+/// Particles per leaf (at most; a leaf holds 4 to 8).
 const LEAF_SIZE: usize = 8;
+
+/// `LEFT_PACK[m]` lists the set bits of the `LEAF_SIZE`-bit mask m in increasing order
+/// (the rest of the row is zero): the slots a leaf keeps, packed to the front.
+const LEFT_PACK: [[u8; LEAF_SIZE]; 1 << LEAF_SIZE] = {
+    let mut table = [[0u8; LEAF_SIZE]; 1 << LEAF_SIZE];
+    let mut mask = 0;
+    while mask < 1 << LEAF_SIZE {
+        let (mut len, mut bit) = (0, 0);
+        while bit < LEAF_SIZE {
+            if mask & (1 << bit) != 0 {
+                table[mask][len] = bit as u8;
+                len += 1;
+            }
+            bit += 1;
+        }
+        mask += 1;
+    }
+    table
+};
 
 #[derive(Debug, Clone)]
 struct Node<const D: usize> {
@@ -102,7 +121,7 @@ fn build_into<const D: usize>(
 }
 
 /// A kd-tree over particle positions.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct Tree<const D: usize> {
     nodes: Vec<Node<D>>,
     order: Vec<u32>,
@@ -110,11 +129,33 @@ pub struct Tree<const D: usize> {
     /// from contiguous memory.
     sorted_position: Vec<Vector<D>>,
     sorted_h: Vec<f64>,
+    /// The same positions one axis at a time, followed by `LEAF_SIZE` slots of padding, so
+    /// that a leaf's distances are computed as one vector operation per axis over
+    /// `LEAF_SIZE` slots (those past the leaf's end are masked out).
+    sorted_axes: [Vec<f64>; D],
+    /// (2h_j)² in tree order, padded like `sorted_axes`.
+    sorted_reach_sq: Vec<f64>,
     /// The leaf node holding each particle (indexed by particle).
     leaf_of: Vec<u32>,
     /// Set by [`Tree::refit_positions`]: h_max and the reach boxes are those of the last
     /// [`Tree::refresh_h_max`], not of the current positions (debug builds check it).
     reach_stale: bool,
+}
+
+impl<const D: usize> Default for Tree<D> {
+    /// The empty tree.
+    fn default() -> Self {
+        Tree {
+            nodes: Vec::new(),
+            order: Vec::new(),
+            sorted_position: Vec::new(),
+            sorted_h: Vec::new(),
+            sorted_axes: std::array::from_fn(|_| Vec::new()),
+            sorted_reach_sq: Vec::new(),
+            leaf_of: Vec::new(),
+            reach_stale: false,
+        }
+    }
 }
 
 impl<const D: usize> Tree<D> {
@@ -131,6 +172,8 @@ impl<const D: usize> Tree<D> {
             order: (0..n as u32).collect(),
             sorted_position: Vec::new(),
             sorted_h: Vec::new(),
+            sorted_axes: std::array::from_fn(|_| Vec::new()),
+            sorted_reach_sq: Vec::new(),
             leaf_of: Vec::new(),
             reach_stale: false,
         };
@@ -150,7 +193,7 @@ impl<const D: usize> Tree<D> {
             tree.nodes = vec![blank; subtree_size(n)];
             build_into(&mut tree.nodes, &mut tree.order, position, 0, 0);
             tree.index_leaves();
-            tree.sorted_position = tree.order.iter().map(|&p| position[p as usize]).collect();
+            tree.copy_positions(position);
             tree.refresh_h_max(smoothing_length);
         }
         tree
@@ -188,9 +231,7 @@ impl<const D: usize> Tree<D> {
     /// [`Tree::refresh_h_max`], which a step calls anyway once the new smoothing lengths
     /// are known (so that they are computed once per step, not twice).
     pub fn refit_positions(&mut self, position: &[Vector<D>]) {
-        self.sorted_position.clear();
-        self.sorted_position
-            .extend(self.order.iter().map(|&p| position[p as usize]));
+        self.copy_positions(position);
         for k in (0..self.nodes.len()).rev() {
             let (left, right) = (self.nodes[k].left as usize, self.nodes[k].right as usize);
             let (lo, hi) = if left == 0 {
@@ -212,6 +253,18 @@ impl<const D: usize> Tree<D> {
             node.hi = hi;
         }
         self.reach_stale = true;
+    }
+
+    /// Copies `position` in tree order into `sorted_position` and `sorted_axes`.
+    fn copy_positions(&mut self, position: &[Vector<D>]) {
+        self.sorted_position.clear();
+        self.sorted_position
+            .extend(self.order.iter().map(|&p| position[p as usize]));
+        for (a, axis) in self.sorted_axes.iter_mut().enumerate() {
+            axis.clear();
+            axis.extend(self.sorted_position.iter().map(|x| x[a]));
+            axis.extend([f64::INFINITY; LEAF_SIZE]);
+        }
     }
 
     /// Recomputes h_max and the reach boxes from `sorted_h`, children before parents.
@@ -247,18 +300,44 @@ impl<const D: usize> Tree<D> {
         self.reach_stale = false;
     }
 
-    /// Appends, in slot order, the particles of leaf `node` for which `keep(slot)` holds.
-    /// Every slot is written and the length advanced by the test's outcome, so that a test
-    /// that passes for a third of the particles at random costs no mispredicted branches.
-    #[inline]
-    fn push_leaf(&self, node: &Node<D>, out: &mut Vec<u32>, keep: impl Fn(usize) -> bool) {
-        let mut kept = [0u32; LEAF_SIZE];
-        let mut len = 0;
-        for k in node.start as usize..node.end as usize {
-            kept[len] = self.order[k];
-            len += usize::from(keep(k));
+    /// Appends, in slot order, the particles of leaf `node` for which `keep(d2, slot)`
+    /// holds, d2 being the squared distance from `x` (summed over axes in order, as
+    /// nalgebra's `norm_squared` does, so it is the same number to the last bit). The
+    /// distances and tests of the whole leaf are computed at once (vector instructions), and
+    /// the kept slots packed to the list's end through [`LEFT_PACK`]: no branch depends on
+    /// which particles pass, which is a coin toss the processor cannot predict.
+    #[inline(always)]
+    fn push_leaf(
+        &self,
+        node: &Node<D>,
+        x: &Vector<D>,
+        out: &mut Vec<u32>,
+        keep: impl Fn(f64, usize) -> bool,
+    ) {
+        let start = node.start as usize;
+        let count = node.end as usize - start;
+        let mut d2 = [0.0; LEAF_SIZE];
+        for (a, axis) in self.sorted_axes.iter().enumerate() {
+            let coordinate: &[f64; LEAF_SIZE] = axis[start..start + LEAF_SIZE]
+                .try_into()
+                .expect("axes are padded by a leaf");
+            for s in 0..LEAF_SIZE {
+                let d = coordinate[s] - x[a];
+                d2[s] = if a == 0 { d * d } else { d2[s] + d * d };
+            }
         }
-        out.extend_from_slice(&kept[..len]);
+        let mut mask = 0usize;
+        for (s, &d2) in d2.iter().enumerate() {
+            mask |= usize::from(keep(d2, start + s)) << s;
+        }
+        mask &= (1 << count) - 1;
+        let base = out.len();
+        out.resize(base + LEAF_SIZE, 0);
+        let slots = &mut out[base..base + LEAF_SIZE];
+        for (slot, &s) in slots.iter_mut().zip(&LEFT_PACK[mask]) {
+            *slot = self.order[start + s as usize];
+        }
+        out.truncate(base + mask.count_ones() as usize);
     }
 
     fn outside_reach(node: &Node<D>, x: &Vector<D>) -> bool {
@@ -316,6 +395,8 @@ impl<const D: usize> Tree<D> {
             order,
             sorted_position: Vec::new(),
             sorted_h: Vec::new(),
+            sorted_axes: std::array::from_fn(|_| Vec::new()),
+            sorted_reach_sq: Vec::new(),
             leaf_of: Vec::new(),
             reach_stale: false,
         };
@@ -342,6 +423,12 @@ impl<const D: usize> Tree<D> {
         self.sorted_h.clear();
         self.sorted_h
             .extend(self.order.iter().map(|&p| smoothing_length[p as usize]));
+        self.sorted_reach_sq.clear();
+        self.sorted_reach_sq.extend(self.sorted_h.iter().map(|&h| {
+            let reach = 2.0 * h;
+            reach * reach
+        }));
+        self.sorted_reach_sq.extend([0.0; LEAF_SIZE]);
         self.refresh_reach();
     }
 
@@ -370,11 +457,7 @@ impl<const D: usize> Tree<D> {
         let r2 = radius * radius;
         self.walk(
             |node| Self::box_distance_sq(node, x) < r2,
-            |_, leaf| {
-                self.push_leaf(leaf, out, |k| {
-                    (self.sorted_position[k] - x).norm_squared() < r2
-                })
-            },
+            |_, leaf| self.push_leaf(leaf, x, out, |d2, _| d2 < r2),
         );
     }
 
@@ -387,10 +470,8 @@ impl<const D: usize> Tree<D> {
         self.walk(
             |node| 2.0 * node.h_max > radius && !Self::outside_reach(node, x),
             |_, leaf| {
-                self.push_leaf(leaf, out, |k| {
-                    let d2 = (self.sorted_position[k] - x).norm_squared();
-                    let reach = 2.0 * self.sorted_h[k];
-                    d2 >= r2_min && d2 < reach * reach
+                self.push_leaf(leaf, x, out, |d2, k| {
+                    d2 >= r2_min && d2 < self.sorted_reach_sq[k]
                 })
             },
         );
@@ -470,15 +551,30 @@ impl<const D: usize> Tree<D> {
     /// least `radius`. Each leaf passes the test `gather` applies to it (every ancestor of
     /// a leaf passes whatever the leaf passes), then each particle the same distance test.
     pub fn gather_among(&self, leaves: &[u32], x: &Vector<D>, radius: f64, out: &mut Vec<u32>) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has just been found to support AVX2.
+            return unsafe { self.gather_among_avx2(leaves, x, radius, out) };
+        }
+        self.gather_among_impl(leaves, x, radius, out)
+    }
+
+    /// [`Tree::gather_among`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn gather_among_avx2(&self, leaves: &[u32], x: &Vector<D>, radius: f64, out: &mut Vec<u32>) {
+        self.gather_among_impl(leaves, x, radius, out)
+    }
+
+    #[inline(always)]
+    fn gather_among_impl(&self, leaves: &[u32], x: &Vector<D>, radius: f64, out: &mut Vec<u32>) {
         let r2 = radius * radius;
         for &id in leaves {
             let node = &self.nodes[id as usize];
             if Self::box_distance_sq(node, x) >= r2 {
                 continue;
             }
-            self.push_leaf(node, out, |k| {
-                (self.sorted_position[k] - x).norm_squared() < r2
-            });
+            self.push_leaf(node, x, out, |d2, _| d2 < r2);
         }
     }
 
@@ -492,16 +588,43 @@ impl<const D: usize> Tree<D> {
         radius: f64,
         out: &mut Vec<u32>,
     ) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has just been found to support AVX2.
+            return unsafe { self.reaching_beyond_among_avx2(leaves, x, radius, out) };
+        }
+        self.reaching_beyond_among_impl(leaves, x, radius, out)
+    }
+
+    /// [`Tree::reaching_beyond_among`] compiled for AVX2.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn reaching_beyond_among_avx2(
+        &self,
+        leaves: &[u32],
+        x: &Vector<D>,
+        radius: f64,
+        out: &mut Vec<u32>,
+    ) {
+        self.reaching_beyond_among_impl(leaves, x, radius, out)
+    }
+
+    #[inline(always)]
+    fn reaching_beyond_among_impl(
+        &self,
+        leaves: &[u32],
+        x: &Vector<D>,
+        radius: f64,
+        out: &mut Vec<u32>,
+    ) {
         let r2_min = radius * radius;
         for &id in leaves {
             let node = &self.nodes[id as usize];
             if 2.0 * node.h_max <= radius || Self::outside_reach(node, x) {
                 continue;
             }
-            self.push_leaf(node, out, |k| {
-                let d2 = (self.sorted_position[k] - x).norm_squared();
-                let reach = 2.0 * self.sorted_h[k];
-                d2 >= r2_min && d2 < reach * reach
+            self.push_leaf(node, x, out, |d2, k| {
+                d2 >= r2_min && d2 < self.sorted_reach_sq[k]
             });
         }
     }

@@ -24,7 +24,8 @@ fn bounding_box<const D: usize>(x: &[Vector<D>], members: &[usize]) -> (Vector<D
     (lo, hi)
 }
 
-/// Every particle's grouped gather and reaching query against the per-particle walks;
+/// Every particle's grouped gather and reaching query against the per-particle walks, and
+/// both against a test of every particle;
 /// returns the number of (particle, query) results that were not empty.
 fn check<const D: usize>(tree: &Tree<D>, x: &[Vector<D>], h: &[f64]) -> usize {
     let mut nonempty = 0;
@@ -40,14 +41,34 @@ fn check<const D: usize>(tree: &Tree<D>, x: &[Vector<D>], h: &[f64]) -> usize {
         tree.leaves_near(&lo, &hi, r_max, &mut near);
         tree.leaves_reaching(&lo, &hi, r_min, &mut reaching);
         for &i in &members {
+            // Every particle tested, in tree order: what both queries must return.
+            let d2 = |j: u32| (x[j as usize] - x[i]).norm_squared();
+            let r2 = radius(i) * radius(i);
+            let brute: Vec<u32> = tree
+                .order()
+                .iter()
+                .copied()
+                .filter(|&j| d2(j) < r2)
+                .collect();
             let (mut walked, mut grouped) = (Vec::new(), Vec::new());
             tree.gather(&x[i], radius(i), &mut walked);
             tree.gather_among(&near, &x[i], radius(i), &mut grouped);
+            assert_eq!(walked, brute, "gather of particle {i}");
             assert_eq!(walked, grouped, "gather of particle {i}");
             nonempty += usize::from(!walked.is_empty());
+            let brute: Vec<u32> = tree
+                .order()
+                .iter()
+                .copied()
+                .filter(|&j| {
+                    let reach = 2.0 * h[j as usize];
+                    d2(j) >= r2 && d2(j) < reach * reach
+                })
+                .collect();
             let (mut walked, mut grouped) = (Vec::new(), Vec::new());
             tree.reaching_beyond(&x[i], radius(i), &mut walked);
             tree.reaching_beyond_among(&reaching, &x[i], radius(i), &mut grouped);
+            assert_eq!(walked, brute, "reaching query of particle {i}");
             assert_eq!(walked, grouped, "reaching query of particle {i}");
             nonempty += usize::from(!walked.is_empty());
         }
