@@ -1088,6 +1088,8 @@ impl<const D: usize> Simulation<D> {
             velocity,
             factors: &self.pair_factors,
         };
+        // (A step that reads no estimate writes zeros in place rather than through an
+        // array of them: allocating and zeroing it was half of this phase in the 2D bench.)
         let grads: Vec<_> = if wanted.any() {
             active
                 .par_iter()
@@ -1099,10 +1101,12 @@ impl<const D: usize> Simulation<D> {
                 })
                 .collect()
         } else {
-            vec![gradients::Gradients::zeros(); active.len()]
+            Vec::new()
         };
-        for ((&i, list), g) in active.iter().zip(lists).zip(grads) {
+        let zeros = gradients::Gradients::zeros();
+        for (k, (&i, list)) in active.iter().zip(lists).enumerate() {
             let i = i as usize;
+            let g = grads.get(k).unwrap_or(&zeros);
             self.neighbours[i] = list;
             self.particles.velocity_gradient[i] = g.kernel_estimate;
             self.particles.velocity_gradient_exact[i] = g.exact;
