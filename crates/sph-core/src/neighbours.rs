@@ -125,14 +125,13 @@ fn build_into<const D: usize>(
 pub struct Tree<const D: usize> {
     nodes: Vec<Node<D>>,
     order: Vec<u32>,
-    /// Positions and smoothing lengths copied in tree order, so that a walk reads leaves
-    /// from contiguous memory.
-    sorted_position: Vec<Vector<D>>,
-    sorted_h: Vec<f64>,
-    /// The same positions one axis at a time, followed by `LEAF_SIZE` slots of padding, so
-    /// that a leaf's distances are computed as one vector operation per axis over
-    /// `LEAF_SIZE` slots (those past the leaf's end are masked out).
+    /// Positions copied in tree order one axis at a time, followed by `LEAF_SIZE` slots of
+    /// padding: a walk reads leaves from contiguous memory, and a leaf's distances are
+    /// computed as one vector operation per axis over `LEAF_SIZE` slots (those past the
+    /// leaf's end masked out).
     sorted_axes: [Vec<f64>; D],
+    /// Smoothing lengths in tree order.
+    sorted_h: Vec<f64>,
     /// (2h_j)² in tree order, padded like `sorted_axes`.
     sorted_reach_sq: Vec<f64>,
     /// The leaf node holding each particle (indexed by particle).
@@ -148,9 +147,8 @@ impl<const D: usize> Default for Tree<D> {
         Tree {
             nodes: Vec::new(),
             order: Vec::new(),
-            sorted_position: Vec::new(),
-            sorted_h: Vec::new(),
             sorted_axes: std::array::from_fn(|_| Vec::new()),
+            sorted_h: Vec::new(),
             sorted_reach_sq: Vec::new(),
             leaf_of: Vec::new(),
             reach_stale: false,
@@ -168,14 +166,8 @@ impl<const D: usize> Tree<D> {
     pub fn build(position: &[Vector<D>], smoothing_length: &[f64]) -> Self {
         let n = position.len();
         let mut tree = Tree {
-            nodes: Vec::new(),
             order: (0..n as u32).collect(),
-            sorted_position: Vec::new(),
-            sorted_h: Vec::new(),
-            sorted_axes: std::array::from_fn(|_| Vec::new()),
-            sorted_reach_sq: Vec::new(),
-            leaf_of: Vec::new(),
-            reach_stale: false,
+            ..Tree::default()
         };
         if n > 0 {
             let zero = Vector::<D>::zeros();
@@ -239,7 +231,7 @@ impl<const D: usize> Tree<D> {
                 let mut lo = Vector::<D>::repeat(f64::INFINITY);
                 let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
                 for k in node.start as usize..node.end as usize {
-                    let x = &self.sorted_position[k];
+                    let x = &self.sorted_position(k);
                     lo = lo.inf(x);
                     hi = hi.sup(x);
                 }
@@ -255,16 +247,19 @@ impl<const D: usize> Tree<D> {
         self.reach_stale = true;
     }
 
-    /// Copies `position` in tree order into `sorted_position` and `sorted_axes`.
+    /// Copies `position` in tree order into `sorted_axes`.
     fn copy_positions(&mut self, position: &[Vector<D>]) {
-        self.sorted_position.clear();
-        self.sorted_position
-            .extend(self.order.iter().map(|&p| position[p as usize]));
         for (a, axis) in self.sorted_axes.iter_mut().enumerate() {
             axis.clear();
-            axis.extend(self.sorted_position.iter().map(|x| x[a]));
+            axis.extend(self.order.iter().map(|&p| position[p as usize][a]));
             axis.extend([f64::INFINITY; LEAF_SIZE]);
         }
+    }
+
+    /// The position of the particle in tree slot `k`.
+    #[inline]
+    fn sorted_position(&self, k: usize) -> Vector<D> {
+        Vector::<D>::from_fn(|a, _| self.sorted_axes[a][k])
     }
 
     /// Recomputes h_max and the reach boxes from `sorted_h`, children before parents.
@@ -277,7 +272,7 @@ impl<const D: usize> Tree<D> {
                 let mut rhi = Vector::<D>::repeat(f64::NEG_INFINITY);
                 let mut h: f64 = 0.0;
                 for k in node.start as usize..node.end as usize {
-                    let x = &self.sorted_position[k];
+                    let x = &self.sorted_position(k);
                     let r = Vector::<D>::repeat(2.0 * self.sorted_h[k]);
                     rlo = rlo.inf(&(x - r));
                     rhi = rhi.sup(&(x + r));
@@ -393,12 +388,7 @@ impl<const D: usize> Tree<D> {
         let mut tree = Tree {
             nodes,
             order,
-            sorted_position: Vec::new(),
-            sorted_h: Vec::new(),
-            sorted_axes: std::array::from_fn(|_| Vec::new()),
-            sorted_reach_sq: Vec::new(),
-            leaf_of: Vec::new(),
-            reach_stale: false,
+            ..Tree::default()
         };
         if !tree.nodes.is_empty() {
             tree.index_leaves();
@@ -642,7 +632,7 @@ impl<const D: usize> Tree<D> {
                         continue;
                     }
                     let reach = 2.0 * hi.max(self.sorted_h[k]);
-                    if (self.sorted_position[k] - x).norm_squared() < reach * reach {
+                    if (self.sorted_position(k) - x).norm_squared() < reach * reach {
                         out.push(p);
                     }
                 }
