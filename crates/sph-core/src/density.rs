@@ -221,12 +221,7 @@ mod tests {
     /// to this processor) must give the same bits.
     fn terms_equal_plain_loop<const D: usize>() {
         let mut state = 3u64;
-        let mut uniform = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut uniform = || crate::test_support::uniform(&mut state);
         let h = 0.7;
         // 61 candidates (not a multiple of any vector width), some beyond the support 2h.
         let distance: Vec<f64> = (0..61).map(|_| 1.6 * uniform()).collect();

@@ -247,6 +247,7 @@ fn select(take_first: bool, a: f64, b: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::particles::{Particles, pair_factors};
+    use crate::test_support::uniform;
 
     /// The force loop as a plain loop over the list, one pair at a time: the batched loop
     /// must give the same bits (same operations, same order of the sums).
@@ -303,14 +304,6 @@ mod tests {
             av_heating: heat,
             signal_speed: vsig,
         }
-    }
-
-    /// Reproducible numbers in [0, 1).
-    fn uniform(state: &mut u64) -> f64 {
-        *state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (*state >> 11) as f64 / (1u64 << 53) as f64
     }
 
     fn random_particles<const D: usize>(n: usize, seed: u64) -> (Particles<D>, Vec<Vector<D>>) {

@@ -34,3 +34,16 @@ pub use particles::Particles;
 pub type Vector<const D: usize> = nalgebra::SVector<f64, D>;
 /// A `D`×`D` matrix, used for velocity-gradient tensors.
 pub type Matrix<const D: usize> = nalgebra::SMatrix<f64, D, D>;
+
+/// What the unit tests of several modules share.
+#[cfg(test)]
+pub(crate) mod test_support {
+    /// Reproducible numbers in [0, 1) from a 64-bit linear congruential generator (Knuth's
+    /// MMIX constants), the top 53 bits of its state.
+    pub fn uniform(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
