@@ -111,7 +111,8 @@ struct PairBatch<const D: usize> {
     coefficient: [f64; BATCH],
     /// ½ m_j Π_ij v_ij·∇_i W̄_ij (zero for a pair without AV).
     heating: [f64; BATCH],
-    /// c_i + c_j − 3 min(0, v_ij·r̂_ij).
+    /// The largest c_i + c_j − 3 min(0, v_ij·r̂_ij) so far of the pairs in each slot
+    /// (−∞ before the first).
     signal_speed: [f64; BATCH],
 }
 
@@ -135,7 +136,7 @@ impl<const D: usize> PairBatch<D> {
             distance_sq: one,
             coefficient: [0.0; BATCH],
             heating: [0.0; BATCH],
-            signal_speed: [0.0; BATCH],
+            signal_speed: [f64::NEG_INFINITY; BATCH],
         }
     }
 }
@@ -161,9 +162,9 @@ fn hydro_force_batched<const D: usize>(
     let kernel_i = ScaledKernel::<D>::with_inverse_h(kernel, view.factors[i].inverse_h);
     let mut acc = Vector::<D>::zeros();
     let mut heat = 0.0;
-    let mut vsig = 2.0 * ci;
     let mut b = PairBatch::<D>::new();
     for batch in neighbours.chunks(BATCH) {
+        let len = batch.len();
         // 1. Copy j's data into the batch.
         for (k, &jj) in batch.iter().enumerate() {
             let j = jj as usize;
@@ -214,16 +215,19 @@ fn hydro_force_batched<const D: usize>(
             scalar = select(viscous, scalar + pi_ij * dw_bar, scalar);
             b.heating[k] = select(viscous, 0.5 * m_j * pi_ij * dw_bar * approach, 0.0);
             b.coefficient[k] = m_j * scalar * inv_r;
-            b.signal_speed[k] = signal;
             b.distance_sq[k] = r2;
+            // The largest signal speed needs no order (a maximum is exact), so it is taken
+            // here, slot by slot, over the pairs that count: not past the list's end, not
+            // at zero distance.
+            let counts = k < len && r2 != 0.0;
+            b.signal_speed[k] = b.signal_speed[k].max(select(counts, signal, f64::NEG_INFINITY));
         }
         // 3. The sums, in list order. (Adding the +0 heating of a pair without AV leaves
         // the sum as it was: it starts at +0 and never becomes −0.)
-        for k in 0..batch.len() {
+        for k in 0..len {
             if b.distance_sq[k] == 0.0 {
                 continue;
             }
-            vsig = vsig.max(b.signal_speed[k]);
             heat += b.heating[k];
             for a in 0..D {
                 acc[a] -= b.coefficient[k] * b.separation[a][k];
@@ -233,7 +237,7 @@ fn hydro_force_batched<const D: usize>(
     HydroForce {
         acceleration: acc,
         av_heating: heat,
-        signal_speed: vsig,
+        signal_speed: b.signal_speed.iter().fold(2.0 * ci, |v, &s| v.max(s)),
     }
 }
 

@@ -26,7 +26,7 @@ use crate::forces::{self, Viscosity};
 use crate::gradients;
 use crate::gravity::{Body, PointMass};
 use crate::kernel::{Kernel, eta_for_neighbours};
-use crate::neighbours::Tree;
+use crate::neighbours::{self, Reaching, Tree};
 use crate::particles::{self, NeighbourView, PairFactors, Particles, divergence, reindex_by};
 use crate::switch::{SwitchContext, ViscositySwitch};
 use rayon::prelude::*;
@@ -310,20 +310,6 @@ impl LeafGroups {
             .map(|g| f(&self.members[self.start[g]..self.start[g + 1]]))
             .collect()
     }
-}
-
-/// `list.retain(keep)` without a branch per element: each element is written to the next
-/// free slot and the slot advanced by the test's outcome. A neighbour candidate passes the
-/// symmetric-list test three times in four, at random, and `retain`'s branch on it was a
-/// tenth of the 3D bench (perf).
-fn retain_unbranched(list: &mut Vec<u32>, keep: impl Fn(u32) -> bool) {
-    let mut len = 0;
-    for k in 0..list.len() {
-        let j = list[k];
-        list[len] = j;
-        len += usize::from(keep(j));
-    }
-    list.truncate(len);
 }
 
 /// The smallest box holding every point.
@@ -1045,43 +1031,82 @@ impl<const D: usize> Simulation<D> {
         // The density gather already holds every j closer than its search radius R; the
         // pairs it misses are those beyond R that reach i with their own, larger h_j. (The
         // distances are those the density solve computed, recomputed from the same
-        // positions rather than stored.)
-        let reaching: Vec<Vec<u32>> = groups.map(|members| {
-            let (lo, hi) = bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
-            let radius = members
-                .iter()
-                .map(|&k| states[k].search_radius)
-                .fold(f64::INFINITY, f64::min);
-            let mut leaves = Vec::with_capacity(64);
-            tree.leaves_reaching(&lo, &hi, radius, &mut leaves);
-            leaves
-        });
-        active
-            .par_iter()
-            .enumerate()
-            .zip(lists.par_iter_mut())
-            .try_for_each(|((k, &i), list)| {
-                let i = i as usize;
-                let xi = p.position[i];
-                let hi = p.smoothing_length[i];
-                retain_unbranched(list, |j| {
-                    let r2 = domain
-                        .separation(&p.position[j as usize], &xi)
-                        .norm_squared();
-                    let reach = 2.0 * hi.max(p.smoothing_length[j as usize]);
-                    j as usize != i && r2 < reach * reach
-                });
-                let radius = states[k].search_radius;
-                match groups.of(k) {
-                    Some(g) => {
-                        tree.reaching_beyond_among(&reaching[g], &xi, radius, list);
-                        Ok(())
+        // positions rather than stored.) When every particle is active in open space, every
+        // gather was just made, and those pairs are read off the other particles' gathers as
+        // they are sifted instead of found by a second walk of the tree (the same particles
+        // in the same order; see `neighbours::sift_gather`): in the 2D bench's global steps,
+        // the lists phase −20 %.
+        let all_gathered = active.len() == n && domain.period.is_none();
+        let radius: Vec<f64> = if all_gathered {
+            let mut radius = vec![0.0; n];
+            for (&i, s) in active.iter().zip(&states) {
+                radius[i as usize] = s.search_radius;
+            }
+            radius
+        } else {
+            Vec::new()
+        };
+        let reaching_leaves: Vec<Vec<u32>> = if all_gathered {
+            Vec::new()
+        } else {
+            groups.map(|members| {
+                let (lo, hi) =
+                    bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
+                let radius = members
+                    .iter()
+                    .map(|&k| states[k].search_radius)
+                    .fold(f64::INFINITY, f64::min);
+                let mut leaves = Vec::with_capacity(64);
+                tree.leaves_reaching(&lo, &hi, radius, &mut leaves);
+                leaves
+            })
+        };
+        let sift = |i: usize, list: &mut Vec<u32>, pairs: Option<&mut Vec<(u32, u32)>>| {
+            let reached = pairs.map(|pairs| neighbours::ReachedPairs {
+                radius: &radius,
+                pairs,
+            });
+            neighbours::sift_gather(&domain, &p.position, &p.smoothing_length, i, list, reached)
+        };
+        if all_gathered {
+            const LISTS_PER_TASK: usize = 256;
+            let pairs: Vec<Vec<(u32, u32)>> = active
+                .par_chunks(LISTS_PER_TASK)
+                .zip(lists.par_chunks_mut(LISTS_PER_TASK))
+                .map(|(active, lists)| {
+                    let mut pairs = Vec::new();
+                    for (&i, list) in active.iter().zip(lists) {
+                        sift(i as usize, list, Some(&mut pairs));
                     }
-                    None => domain.for_images(&xi, 2.0 * tree.h_max(), |image| {
-                        tree.reaching_beyond(image, radius, list)
-                    }),
-                }
-            })?;
+                    pairs
+                })
+                .collect();
+            let reaching = Reaching::from_pairs(tree, &pairs);
+            active
+                .par_iter()
+                .zip(lists.par_iter_mut())
+                .for_each(|(&i, list)| list.extend_from_slice(reaching.of(i as usize)));
+        } else {
+            active
+                .par_iter()
+                .enumerate()
+                .zip(lists.par_iter_mut())
+                .try_for_each(|((k, &i), list)| {
+                    let i = i as usize;
+                    sift(i, list, None);
+                    let xi = p.position[i];
+                    let radius = states[k].search_radius;
+                    match groups.of(k) {
+                        Some(g) => {
+                            tree.reaching_beyond_among(&reaching_leaves[g], &xi, radius, list);
+                            Ok(())
+                        }
+                        None => domain.for_images(&xi, 2.0 * tree.h_max(), |image| {
+                            tree.reaching_beyond(image, radius, list)
+                        }),
+                    }
+                })?;
+        }
         lap(&mut phases.neighbour_lists);
         let view = NeighbourView {
             particles: p,

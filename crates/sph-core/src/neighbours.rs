@@ -12,6 +12,7 @@
 //! identical whatever the number of threads.
 
 use crate::Vector;
+use crate::boundary::Domain;
 
 /// Particles per leaf (at most; a leaf holds 4 to 8).
 const LEAF_SIZE: usize = 8;
@@ -120,6 +121,121 @@ fn build_into<const D: usize>(
     }
 }
 
+/// For every particle i, the particles j with R_i ≤ |r_ij| < 2h_j, R_i being the radius of
+/// i's gather: what [`Tree::reaching_beyond`] returns, all sets in one array, found from
+/// the gathers themselves when every particle has just made one (see [`sift_gather`]).
+#[derive(Debug, Clone, Default)]
+pub struct Reaching {
+    /// Particle i's set is `members[start[i]..start[i + 1]]`.
+    start: Vec<u32>,
+    members: Vec<u32>,
+}
+
+impl Reaching {
+    /// Files the pairs (i, j), j reaching i from beyond i's gather, by i (any number of
+    /// batches, in any order), each set ordered by tree slot as [`Tree::reaching_beyond`]
+    /// returns it. A pair must appear once.
+    pub fn from_pairs<const D: usize>(tree: &Tree<D>, batches: &[Vec<(u32, u32)>]) -> Self {
+        let n = tree.order.len();
+        let pairs = || batches.iter().flatten();
+        // A counting sort by i, then each (short) set sorted by slot.
+        let mut start = vec![0u32; n + 1];
+        for &(i, _) in pairs() {
+            start[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut next = start.clone();
+        let mut members = vec![0u32; start[n] as usize];
+        for &(i, j) in pairs() {
+            members[next[i as usize] as usize] = j;
+            next[i as usize] += 1;
+        }
+        for i in 0..n {
+            members[start[i] as usize..start[i + 1] as usize]
+                .sort_unstable_by_key(|&j| tree.slot_of[j as usize]);
+        }
+        Reaching { start, members }
+    }
+
+    /// The particles that reach particle `i` from beyond its gather, in slot order.
+    pub fn of(&self, i: usize) -> &[u32] {
+        &self.members[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+}
+
+/// Where [`sift_gather`] records the pairs beyond the other particles' gathers.
+pub struct ReachedPairs<'a> {
+    /// Every particle's gather radius R_j (> 2h_j).
+    pub radius: &'a [f64],
+    /// The pairs (j, i) found, appended.
+    pub pairs: &'a mut Vec<(u32, u32)>,
+}
+
+/// Where i's gather (every j with r_ij < R_i, in slot order, i among them) becomes i's
+/// neighbour list: keeps, in place and in order, the j ≠ i with r_ij < 2 max(h_i, h_j),
+/// the symmetric neighbours the gather holds (the others reach i from beyond R_i, and are
+/// found by [`Tree::reaching_beyond`]).
+///
+/// With `reached` given, it also appends to `reached.pairs` the (j, i) with
+/// R_j ≤ r_ij < 2h_i: the particles i reaches from beyond their own gathers. Such a pair,
+/// r_ij < 2h_i < R_i, is in i's gather, so when every particle has just gathered, these
+/// pairs, filed by [`Reaching::from_pairs`], are every reaching set: the tree need not be
+/// walked again. They pass `reaching_beyond`'s own test, on the same squared distance
+/// (x_i − x_j summed over axes in order, whose square is that of x_j − x_i) against the
+/// same R_j² and (2h_i)², so the sets are the walk's to the last particle. Open space only
+/// (a periodic box's nearest image is not the walk's image).
+pub fn sift_gather<const D: usize>(
+    domain: &Domain<D>,
+    position: &[Vector<D>],
+    smoothing_length: &[f64],
+    i: usize,
+    gather: &mut Vec<u32>,
+    reached: Option<ReachedPairs<'_>>,
+) {
+    let xi = position[i];
+    let hi = smoothing_length[i];
+    let keep = |j: u32, r2: f64| {
+        let reach = 2.0 * hi.max(smoothing_length[j as usize]);
+        j as usize != i && r2 < reach * reach
+    };
+    let distance_sq = |j: u32| domain.separation(&position[j as usize], &xi).norm_squared();
+    match reached {
+        None => retain_unbranched(gather, |j| keep(j, distance_sq(j))),
+        Some(ReachedPairs { radius, pairs }) => {
+            debug_assert!(domain.period.is_none(), "reaching pairs in a periodic box");
+            // (2h_i)² as `Tree::refresh_h_max` computes it.
+            let reach_i = 2.0 * hi;
+            let reach_sq_i = reach_i * reach_i;
+            retain_unbranched(gather, |j| {
+                let r2 = distance_sq(j);
+                let r = radius[j as usize];
+                // All three tests taken (`&`, not `&&`): the one branch is on their rare
+                // conjunction, not on r2 < (2h_i)², which is a coin toss.
+                if (j as usize != i) & (r2 >= r * r) & (r2 < reach_sq_i) {
+                    pairs.push((j, i as u32));
+                }
+                keep(j, r2)
+            })
+        }
+    }
+}
+
+/// `list.retain(keep)` without a branch per element: each element is written to the next
+/// free slot and the slot advanced by the test's outcome. A neighbour candidate passes the
+/// symmetric-list test three times in four, at random, and `retain`'s branch on it was a
+/// tenth of the 3D bench (perf).
+fn retain_unbranched(list: &mut Vec<u32>, mut keep: impl FnMut(u32) -> bool) {
+    let mut len = 0;
+    for k in 0..list.len() {
+        let j = list[k];
+        list[len] = j;
+        len += usize::from(keep(j));
+    }
+    list.truncate(len);
+}
+
 /// A kd-tree over particle positions.
 #[derive(Debug, Clone)]
 pub struct Tree<const D: usize> {
@@ -136,6 +252,8 @@ pub struct Tree<const D: usize> {
     sorted_reach_sq: Vec<f64>,
     /// The leaf node holding each particle (indexed by particle).
     leaf_of: Vec<u32>,
+    /// Each particle's slot (indexed by particle): the inverse of `order`.
+    slot_of: Vec<u32>,
     /// Set by [`Tree::refit_positions`]: h_max and the reach boxes are those of the last
     /// [`Tree::refresh_h_max`], not of the current positions (debug builds check it).
     reach_stale: bool,
@@ -151,6 +269,7 @@ impl<const D: usize> Default for Tree<D> {
             sorted_h: Vec::new(),
             sorted_reach_sq: Vec::new(),
             leaf_of: Vec::new(),
+            slot_of: Vec::new(),
             reach_stale: false,
         }
     }
@@ -191,8 +310,12 @@ impl<const D: usize> Tree<D> {
         tree
     }
 
-    /// Fills `leaf_of` from the topology.
+    /// Fills `leaf_of` and `slot_of` from the topology.
     fn index_leaves(&mut self) {
+        self.slot_of = vec![0; self.order.len()];
+        for (k, &p) in self.order.iter().enumerate() {
+            self.slot_of[p as usize] = k as u32;
+        }
         self.leaf_of = vec![0; self.order.len()];
         for (id, node) in self.nodes.iter().enumerate() {
             if node.left == 0 {

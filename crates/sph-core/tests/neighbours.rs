@@ -1,10 +1,13 @@
 //! The grouped queries of the tree (one walk per leaf, then a scan per particle) return the
 //! same particles in the same order as the per-particle walks they replace, so that every
 //! neighbour sum is unchanged: on random particles whose smoothing lengths vary 10x, in 2D
-//! and 3D, freshly built and after the particles moved and the tree was refitted.
+//! and 3D, freshly built and after the particles moved and the tree was refitted. And the
+//! reaching sets read off every particle's gather (`sift_gather`, `Reaching::from_pairs`)
+//! are those of the reaching query, particle for particle and in the same order.
 mod common;
 use sph_core::Vector;
-use sph_core::neighbours::Tree;
+use sph_core::boundary::Domain;
+use sph_core::neighbours::{ReachedPairs, Reaching, Tree, sift_gather};
 
 fn groups_by_leaf<const D: usize>(tree: &Tree<D>, n: usize) -> Vec<Vec<usize>> {
     let mut by_leaf = std::collections::BTreeMap::<u32, Vec<usize>>::new();
@@ -108,4 +111,92 @@ fn grouped_queries_equal_per_particle_walks_2d() {
 #[test]
 fn grouped_queries_equal_per_particle_walks_3d() {
     grouped_queries_equal_walks::<3>(3000, 12);
+}
+
+/// Every particle gathers within R_i = 2.2 h_i; sifting the gathers gives each particle's
+/// symmetric neighbours within its gather (against a test of every particle) and, filed,
+/// every reaching set the tree's query returns (same particles, same order); returns the
+/// number of non-empty reaching sets.
+fn check_sifted<const D: usize>(tree: &Tree<D>, x: &[Vector<D>], h: &[f64]) -> usize {
+    let n = x.len();
+    let radius: Vec<f64> = h.iter().map(|&h| 2.2 * h).collect();
+    let (mut pairs, mut lists) = (Vec::new(), Vec::new());
+    for i in 0..n {
+        let mut list = Vec::new();
+        tree.gather(&x[i], radius[i], &mut list);
+        let gathered = list.clone();
+        sift_gather(
+            &Domain::open(),
+            x,
+            h,
+            i,
+            &mut list,
+            Some(ReachedPairs {
+                radius: &radius,
+                pairs: &mut pairs,
+            }),
+        );
+        let symmetric: Vec<u32> = gathered
+            .into_iter()
+            .filter(|&j| {
+                let reach = 2.0 * h[i].max(h[j as usize]);
+                j as usize != i && (x[j as usize] - x[i]).norm_squared() < reach * reach
+            })
+            .collect();
+        assert_eq!(list, symmetric, "sifted gather of particle {i}");
+        lists.push(list);
+    }
+    // Filed in two batches, the later particles' first: the order of the batches must not
+    // matter.
+    let (early, late) = pairs.split_at(pairs.len() / 2);
+    let reaching = Reaching::from_pairs(tree, &[late.to_vec(), early.to_vec()]);
+    let mut nonempty = 0;
+    for i in 0..n {
+        let mut walked = Vec::new();
+        tree.reaching_beyond(&x[i], radius[i], &mut walked);
+        assert_eq!(reaching.of(i), &walked[..], "reaching set of particle {i}");
+        nonempty += usize::from(!walked.is_empty());
+        // The two parts make the whole symmetric list, each pair once.
+        let mut all = lists[i].clone();
+        all.extend_from_slice(reaching.of(i));
+        let brute = (0..n as u32).filter(|&j| {
+            let reach = 2.0 * h[i].max(h[j as usize]);
+            j as usize != i && (x[j as usize] - x[i]).norm_squared() < reach * reach
+        });
+        all.sort_unstable();
+        assert!(
+            all.iter().copied().eq(brute),
+            "symmetric list of particle {i}"
+        );
+    }
+    nonempty
+}
+
+fn reaching_sets_from_gathers<const D: usize>(n: usize, seed: u64) {
+    let mut rng = common::Rng(seed);
+    let mut x = common::random_box::<D>(n, 1.0, seed);
+    let h: Vec<f64> = (0..n).map(|_| 0.02 * 10f64.powf(rng.uniform())).collect();
+    let mut tree = Tree::build(&x, &h);
+    let fresh = check_sifted(&tree, &x, &h);
+    for xi in x.iter_mut() {
+        for a in 0..D {
+            xi[a] += 0.1 * (rng.uniform() - 0.5);
+        }
+    }
+    tree.refit(&x, &h);
+    let moved = check_sifted(&tree, &x, &h);
+    assert!(
+        fresh > n / 4 && moved > n / 4,
+        "{fresh} and {moved} non-empty reaching sets"
+    );
+}
+
+#[test]
+fn reaching_sets_from_gathers_equal_the_reaching_query_2d() {
+    reaching_sets_from_gathers::<2>(2000, 21);
+}
+
+#[test]
+fn reaching_sets_from_gathers_equal_the_reaching_query_3d() {
+    reaching_sets_from_gathers::<3>(2000, 22);
 }
