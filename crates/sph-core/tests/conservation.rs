@@ -37,10 +37,38 @@ fn random_gas_momentum_residual(periodic: bool, seed: u64) -> (Simulation<3>, f6
 
 #[test]
 fn total_momentum_is_conserved_to_round_off_with_pressure_and_av() {
-    let (_, residual) = random_gas_momentum_residual(false, 11);
+    let (sim, residual) = random_gas_momentum_residual(false, 11);
     eprintln!("|Σ m a| / Σ m|a| = {residual:.2e}");
     // Round-off: each of ~N·N_neib pair terms carries a relative error ~1e-16.
     assert!(residual < 1e-12, "|Σ m a| / Σ m|a| = {residual}");
+    // Every list (built in this all-active step from the gathers alone, the pairs reaching in
+    // from beyond a gather read off the other gathers) is the set of all j with
+    // r_ij < 2 max(h_i, h_j), and many hold pairs farther than 2.2 h_i (reaching in from
+    // beyond the gather).
+    let p = &sim.particles;
+    let n = p.len();
+    let mut one_way = 0;
+    for i in 0..n {
+        let mut list = sim.neighbour_lists()[i].clone();
+        list.sort_unstable();
+        let brute: Vec<u32> = (0..n as u32)
+            .filter(|&j| {
+                let reach = 2.0 * p.smoothing_length[i].max(p.smoothing_length[j as usize]);
+                j as usize != i
+                    && (p.position[i] - p.position[j as usize]).norm_squared() < reach * reach
+            })
+            .collect();
+        assert_eq!(list, brute, "neighbour list of particle {i}");
+        one_way += list
+            .iter()
+            .filter(|&&j| {
+                let r = (p.position[i] - p.position[j as usize]).norm();
+                r >= 2.2 * p.smoothing_length[i]
+            })
+            .count();
+    }
+    eprintln!("{one_way} pairs farther than 2.2 h_i");
+    assert!(one_way > n / 10, "{one_way} pairs farther than 2.2 h_i");
 }
 
 /// The same in a periodic box: pairs that interact across a face (through the minimum image)
