@@ -219,8 +219,10 @@ fn hydro_force_batched<const D: usize>(
             // The largest signal speed needs no order (a maximum is exact), so it is taken
             // here, slot by slot, over the pairs that count: not past the list's end, not
             // at zero distance.
-            let counts = k < len && r2 != 0.0;
-            b.signal_speed[k] = b.signal_speed[k].max(select(counts, signal, f64::NEG_INFINITY));
+            // (A compare and a select, not `f64::max`'s NaN handling: the slot never holds a
+            // NaN, and a NaN signal is skipped either way.)
+            let higher = (k < len) & (r2 != 0.0) & (signal > b.signal_speed[k]);
+            b.signal_speed[k] = select(higher, signal, b.signal_speed[k]);
         }
         // 3. The sums, in list order. (Adding the +0 heating of a pair without AV leaves
         // the sum as it was: it starts at +0 and never becomes −0.)
