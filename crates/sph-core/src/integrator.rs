@@ -275,12 +275,35 @@ impl LeafGroups {
                 group_of: Vec::new(),
             };
         }
-        let mut keyed: Vec<(u32, usize)> = active
-            .iter()
-            .enumerate()
-            .map(|(k, &i)| (tree.leaf_of(i as usize), k))
-            .collect();
-        keyed.sort_unstable();
+        // (leaf, position in `active`), sorted: by a counting sort over the node ids when
+        // many particles are active (linear time; the comparison sort of all 80 000, on one
+        // thread, was 0.8 % of the 2D bench's samples, the counting sort 0.3 %), else by a
+        // comparison sort.
+        let mut keyed: Vec<(u32, usize)> = Vec::with_capacity(active.len());
+        let nodes = tree.node_count();
+        if active.len() >= nodes / 4 {
+            let mut start = vec![0usize; nodes + 1];
+            for &i in active {
+                start[tree.leaf_of(i as usize) as usize + 1] += 1;
+            }
+            for id in 0..nodes {
+                start[id + 1] += start[id];
+            }
+            keyed.resize(active.len(), (0, 0));
+            for (k, &i) in active.iter().enumerate() {
+                let leaf = tree.leaf_of(i as usize);
+                keyed[start[leaf as usize]] = (leaf, k);
+                start[leaf as usize] += 1;
+            }
+        } else {
+            keyed.extend(
+                active
+                    .iter()
+                    .enumerate()
+                    .map(|(k, &i)| (tree.leaf_of(i as usize), k)),
+            );
+            keyed.sort_unstable();
+        }
         let mut group_of = vec![0u32; active.len()];
         let mut start = vec![0];
         for (at, &(leaf, k)) in keyed.iter().enumerate() {

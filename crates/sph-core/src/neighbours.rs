@@ -525,6 +525,11 @@ impl<const D: usize> Tree<D> {
         &self.order
     }
 
+    /// The number of nodes (leaf ids, as [`Tree::leaf_of`] gives them, are below it).
+    pub fn node_count(&self) -> usize {
+        self.nodes.len()
+    }
+
     /// True before the first build.
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
