@@ -79,22 +79,31 @@ fn check<const D: usize>(tree: &Tree<D>, x: &[Vector<D>], h: &[f64]) -> usize {
     nonempty
 }
 
-fn grouped_queries_equal_walks<const D: usize>(n: usize, seed: u64) {
+/// `check` on `n` random particles in the unit box whose h run from 0.02 to 0.2,
+/// log-uniform (so that many pairs reach each other only one way): on a fresh tree, then
+/// after every particle moved by up to 0.05 and the tree was refitted, not rebuilt (its
+/// boxes now overlap). Returns what `check` returned, fresh and moved.
+fn fresh_and_moved<const D: usize>(
+    n: usize,
+    seed: u64,
+    check: impl Fn(&Tree<D>, &[Vector<D>], &[f64]) -> usize,
+) -> (usize, usize) {
     let mut rng = common::Rng(seed);
     let mut x = common::random_box::<D>(n, 1.0, seed);
-    // h from 0.02 to 0.2, log-uniform: many pairs reach each other only one way.
     let h: Vec<f64> = (0..n).map(|_| 0.02 * 10f64.powf(rng.uniform())).collect();
     let mut tree = Tree::build(&x, &h);
     let fresh = check(&tree, &x, &h);
-    // Every particle moves by up to 0.05 and the tree is refitted, not rebuilt: its boxes
-    // now overlap.
     for xi in x.iter_mut() {
         for a in 0..D {
             xi[a] += 0.1 * (rng.uniform() - 0.5);
         }
     }
     tree.refit(&x, &h);
-    let moved = check(&tree, &x, &h);
+    (fresh, check(&tree, &x, &h))
+}
+
+fn grouped_queries_equal_walks<const D: usize>(n: usize, seed: u64) {
+    let (fresh, moved) = fresh_and_moved::<D>(n, seed, check);
     // Both kinds of query found something for most particles: the comparison is not of
     // empty lists.
     assert!(
@@ -173,18 +182,7 @@ fn check_sifted<const D: usize>(tree: &Tree<D>, x: &[Vector<D>], h: &[f64]) -> u
 }
 
 fn reaching_sets_from_gathers<const D: usize>(n: usize, seed: u64) {
-    let mut rng = common::Rng(seed);
-    let mut x = common::random_box::<D>(n, 1.0, seed);
-    let h: Vec<f64> = (0..n).map(|_| 0.02 * 10f64.powf(rng.uniform())).collect();
-    let mut tree = Tree::build(&x, &h);
-    let fresh = check_sifted(&tree, &x, &h);
-    for xi in x.iter_mut() {
-        for a in 0..D {
-            xi[a] += 0.1 * (rng.uniform() - 0.5);
-        }
-    }
-    tree.refit(&x, &h);
-    let moved = check_sifted(&tree, &x, &h);
+    let (fresh, moved) = fresh_and_moved::<D>(n, seed, check_sifted);
     assert!(
         fresh > n / 4 && moved > n / 4,
         "{fresh} and {moved} non-empty reaching sets"
