@@ -1058,40 +1058,12 @@ impl<const D: usize> Simulation<D> {
         // gather was just made, and those pairs are read off the other particles' gathers as
         // they are sifted instead of found by a second walk of the tree (the same particles
         // in the same order; see `neighbours::sift_gather`): in the 2D bench's global steps,
-        // the lists phase −20 %.
-        let all_gathered = active.len() == n && domain.period.is_none();
-        let radius: Vec<f64> = if all_gathered {
+        // the lists phase −15 % (full bench; −20 % in the quick one).
+        if active.len() == n && domain.period.is_none() {
             let mut radius = vec![0.0; n];
             for (&i, s) in active.iter().zip(&states) {
                 radius[i as usize] = s.search_radius;
             }
-            radius
-        } else {
-            Vec::new()
-        };
-        let reaching_leaves: Vec<Vec<u32>> = if all_gathered {
-            Vec::new()
-        } else {
-            groups.map(|members| {
-                let (lo, hi) =
-                    bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
-                let radius = members
-                    .iter()
-                    .map(|&k| states[k].search_radius)
-                    .fold(f64::INFINITY, f64::min);
-                let mut leaves = Vec::with_capacity(64);
-                tree.leaves_reaching(&lo, &hi, radius, &mut leaves);
-                leaves
-            })
-        };
-        let sift = |i: usize, list: &mut Vec<u32>, pairs: Option<&mut Vec<(u32, u32)>>| {
-            let reached = pairs.map(|pairs| neighbours::ReachedPairs {
-                radius: &radius,
-                pairs,
-            });
-            neighbours::sift_gather(&domain, &p.position, &p.smoothing_length, i, list, reached)
-        };
-        if all_gathered {
             const LISTS_PER_TASK: usize = 256;
             let pairs: Vec<Vec<(u32, u32)>> = active
                 .par_chunks(LISTS_PER_TASK)
@@ -1099,7 +1071,12 @@ impl<const D: usize> Simulation<D> {
                 .map(|(active, lists)| {
                     let mut pairs = Vec::new();
                     for (&i, list) in active.iter().zip(lists) {
-                        sift(i as usize, list, Some(&mut pairs));
+                        let reached = neighbours::ReachedPairs {
+                            radius: &radius,
+                            pairs: &mut pairs,
+                        };
+                        let (x, h) = (&p.position, &p.smoothing_length);
+                        neighbours::sift_gather(&domain, x, h, i as usize, list, Some(reached));
                     }
                     pairs
                 })
@@ -1110,13 +1087,31 @@ impl<const D: usize> Simulation<D> {
                 .zip(lists.par_iter_mut())
                 .for_each(|(&i, list)| list.extend_from_slice(reaching.of(i as usize)));
         } else {
+            let reaching_leaves: Vec<Vec<u32>> = groups.map(|members| {
+                let (lo, hi) =
+                    bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
+                let radius = members
+                    .iter()
+                    .map(|&k| states[k].search_radius)
+                    .fold(f64::INFINITY, f64::min);
+                let mut leaves = Vec::with_capacity(64);
+                tree.leaves_reaching(&lo, &hi, radius, &mut leaves);
+                leaves
+            });
             active
                 .par_iter()
                 .enumerate()
                 .zip(lists.par_iter_mut())
                 .try_for_each(|((k, &i), list)| {
                     let i = i as usize;
-                    sift(i, list, None);
+                    neighbours::sift_gather(
+                        &domain,
+                        &p.position,
+                        &p.smoothing_length,
+                        i,
+                        list,
+                        None,
+                    );
                     let xi = p.position[i];
                     let radius = states[k].search_radius;
                     match groups.of(k) {
