@@ -764,13 +764,25 @@ impl<const D: usize> Simulation<D> {
         reindex_by(&mut self.step_start, indices);
         reindex_by(&mut self.velocity_half, indices);
         reindex_by(&mut self.predicted, indices);
-        reindex_by(&mut self.neighbours, indices);
         reindex_by(&mut self.pair_factors, indices);
         reindex_by(&mut self.smoothing_length_rate, indices);
-        self.neighbours.par_iter_mut().for_each(|list| {
-            list.retain(|&j| new_index[j as usize] != u32::MAX);
-            list.iter_mut().for_each(|j| *j = new_index[*j as usize]);
-        });
+        // The lists are allocated afresh one after another in the new order, so that they lie
+        // in memory in particle order, each with room to be refilled by the next density
+        // gather (a few more candidates than neighbours) without being moved.
+        let old_lists = std::mem::take(&mut self.neighbours);
+        self.neighbours = indices
+            .iter()
+            .map(|&o| {
+                let old = &old_lists[o];
+                let mut list = Vec::with_capacity(old.len() + old.len() / 2 + 8);
+                list.extend(
+                    old.iter()
+                        .map(|&j| new_index[j as usize])
+                        .filter(|&j| j != u32::MAX),
+                );
+                list
+            })
+            .collect();
         self.tree = Tree::default();
         new_index
     }
@@ -958,6 +970,10 @@ impl<const D: usize> Simulation<D> {
         // Each active particle's neighbour list is taken out and reused as a buffer (first
         // for the density gather's candidates, then for the symmetric list), so that a
         // substep allocates nothing per particle once the lists have grown.
+        // Lists are handed to the threads in runs of this many, and the next but one is
+        // prefetched while one is worked on: each list is its own allocation, scattered
+        // through memory once the particles have been renumbered.
+        const LISTS_PER_TASK: usize = 256;
         let mut lists: Vec<Vec<u32>> = active
             .iter()
             .map(|&i| std::mem::take(&mut self.neighbours[i as usize]))
@@ -994,31 +1010,39 @@ impl<const D: usize> Simulation<D> {
             tree.leaves_near(&lo, &hi, radius, &mut leaves);
             (leaves, radius)
         });
-        let states: Vec<_> = active
-            .par_iter()
+        let states: Vec<_> = lists
+            .par_chunks_mut(LISTS_PER_TASK)
             .enumerate()
-            .zip(lists.par_iter_mut())
-            .map_init(density::Scratch::default, |buf, ((k, &i), list)| {
-                let i = i as usize;
-                let state = density::solve(
-                    tree,
-                    &domain,
-                    &p.position,
-                    &p.mass,
-                    i,
-                    h_guess[k],
-                    &params,
-                    groups.of(k).map(|g| density::NearLeaves {
-                        leaves: &near[g].0,
-                        radius: near[g].1,
-                    }),
-                    buf,
-                )?;
-                list.clear();
-                list.extend_from_slice(&buf.indices);
-                Ok(state)
+            .map_init(density::Scratch::default, |buf, (chunk, lists)| {
+                let first = chunk * LISTS_PER_TASK;
+                let mut states = Vec::with_capacity(lists.len());
+                for c in 0..lists.len() {
+                    if let Some(next) = lists.get(c + 2) {
+                        neighbours::prefetch_for_write(next);
+                    }
+                    let k = first + c;
+                    let state = density::solve(
+                        tree,
+                        &domain,
+                        &p.position,
+                        &p.mass,
+                        active[k] as usize,
+                        h_guess[k],
+                        &params,
+                        groups.of(k).map(|g| density::NearLeaves {
+                            leaves: &near[g].0,
+                            radius: near[g].1,
+                        }),
+                        buf,
+                    )?;
+                    lists[c].clear();
+                    lists[c].extend_from_slice(&buf.indices);
+                    states.push(state);
+                }
+                Ok(states)
             })
-            .collect::<Result<Vec<_>, SphError>>()?;
+            .collect::<Result<Vec<_>, SphError>>()?
+            .concat();
         for (k, (&i, s)) in active.iter().zip(&states).enumerate() {
             let i = i as usize;
             let c = cfg.sound_speed.at(&self.particles.position[i]);
@@ -1064,13 +1088,16 @@ impl<const D: usize> Simulation<D> {
             for (&i, s) in active.iter().zip(&states) {
                 radius[i as usize] = s.search_radius;
             }
-            const LISTS_PER_TASK: usize = 256;
             let pairs: Vec<Vec<(u32, u32)>> = active
                 .par_chunks(LISTS_PER_TASK)
                 .zip(lists.par_chunks_mut(LISTS_PER_TASK))
                 .map(|(active, lists)| {
                     let mut pairs = Vec::new();
-                    for (&i, list) in active.iter().zip(lists) {
+                    for k in 0..active.len() {
+                        if let Some(next) = lists.get(k + 2) {
+                            neighbours::prefetch(next);
+                        }
+                        let (i, list) = (active[k], &mut lists[k]);
                         let reached = neighbours::ReachedPairs {
                             radius: &radius,
                             pairs: &mut pairs,
@@ -1196,7 +1223,11 @@ impl<const D: usize> Simulation<D> {
             .collect();
         let results: Vec<_> = active
             .par_iter()
-            .map(|&i| {
+            .enumerate()
+            .map(|(k, &i)| {
+                if let Some(&next) = active.get(k + 2) {
+                    neighbours::prefetch(&neighbours[next as usize]);
+                }
                 let i = i as usize;
                 let mut f =
                     forces::hydro_force(cfg.kernel, &visc, &domain, &view, i, &neighbours[i]);

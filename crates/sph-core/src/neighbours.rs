@@ -222,6 +222,36 @@ pub fn sift_gather<const D: usize>(
     }
 }
 
+/// Asks the processor to bring the first cache lines of `list` in (a hint, no effect on results).
+#[inline]
+pub fn prefetch<T>(list: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
+        let bytes = std::mem::size_of_val(list).min(512);
+        let start = list.as_ptr() as *const i8;
+        for offset in (0..bytes).step_by(64) {
+            // SAFETY: a prefetch never faults; the address lies inside `list`.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(start.add(offset)) };
+        }
+    }
+}
+
+/// [`prefetch`] for a list about to be overwritten (the cache lines fetched for ownership).
+#[inline]
+pub fn prefetch_for_write<T>(list: &[T]) {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::{_MM_HINT_ET0, _mm_prefetch};
+        let bytes = (list.len().max(1) * std::mem::size_of::<T>()).min(512);
+        let start = list.as_ptr() as *const i8;
+        for offset in (0..bytes).step_by(64) {
+            // SAFETY: a prefetch never faults; the address lies inside `list`'s allocation.
+            unsafe { _mm_prefetch::<_MM_HINT_ET0>(start.add(offset)) };
+        }
+    }
+}
+
 /// `list.retain(keep)` without a branch per element: each element is written to the next
 /// free slot and the slot advanced by the test's outcome. A neighbour candidate passes the
 /// symmetric-list test three times in four, at random, and `retain`'s branch on it was a
