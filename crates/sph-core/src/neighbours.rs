@@ -226,29 +226,25 @@ pub fn sift_gather<const D: usize>(
 #[inline]
 pub fn prefetch<T>(list: &[T]) {
     #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_MM_HINT_T0, _mm_prefetch};
-        let bytes = std::mem::size_of_val(list).min(512);
-        let start = list.as_ptr() as *const i8;
-        for offset in (0..bytes).step_by(64) {
-            // SAFETY: a prefetch never faults; the address lies inside `list`.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(start.add(offset)) };
-        }
-    }
+    prefetch_lines::<{ std::arch::x86_64::_MM_HINT_T0 }, T>(list);
 }
 
 /// [`prefetch`] for a list about to be overwritten (the cache lines fetched for ownership).
 #[inline]
 pub fn prefetch_for_write<T>(list: &[T]) {
     #[cfg(target_arch = "x86_64")]
-    {
-        use std::arch::x86_64::{_MM_HINT_ET0, _mm_prefetch};
-        let bytes = (list.len().max(1) * std::mem::size_of::<T>()).min(512);
-        let start = list.as_ptr() as *const i8;
-        for offset in (0..bytes).step_by(64) {
-            // SAFETY: a prefetch never faults; the address lies inside `list`'s allocation.
-            unsafe { _mm_prefetch::<_MM_HINT_ET0>(start.add(offset)) };
-        }
+    prefetch_lines::<{ std::arch::x86_64::_MM_HINT_ET0 }, T>(list);
+}
+
+/// Prefetches the cache lines of `list`'s first 512 bytes with the given hint.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+fn prefetch_lines<const HINT: i32, T>(list: &[T]) {
+    let bytes = std::mem::size_of_val(list).min(512);
+    let start = list.as_ptr() as *const i8;
+    for offset in (0..bytes).step_by(64) {
+        // SAFETY: a prefetch never faults; the address lies inside `list`.
+        unsafe { std::arch::x86_64::_mm_prefetch::<HINT>(start.add(offset)) };
     }
 }
 
