@@ -9,11 +9,19 @@ use sph_core::gravity::PointMass;
 use sph_core::{Particles, Simulation, SimulationConfig, TimeStepping, Vector, units};
 use std::time::Instant;
 
+/// One timed run of a bench case.
+struct Timing {
+    wall: f64,
+    updates_per_second: f64,
+    interactions_per_second: f64,
+    digest: u64,
+}
+
 fn report<const D: usize>(
     name: &str,
     sim: &mut Simulation<D>,
     blocks: usize,
-) -> anyhow::Result<()> {
+) -> anyhow::Result<Timing> {
     let before = sim.stats();
     let start = Instant::now();
     for _ in 0..blocks {
@@ -52,14 +60,38 @@ fn report<const D: usize>(
         ph.switch - before.phase_seconds.switch,
         ph.forces - before.phase_seconds.forces
     );
+    let digest = sph_core::checkpoint::state_digest(sim);
+    println!("    state digest {digest:016x} (equal digests: bit-identical runs)");
+    Ok(Timing {
+        wall,
+        updates_per_second: updates / wall,
+        interactions_per_second: inter / wall,
+        digest,
+    })
+}
+
+/// The run with the median wall time of a case run `timings.len()` times, and the range;
+/// an error if the runs' final states differ (the engine would not be deterministic).
+fn summarise(name: &str, mut timings: Vec<Timing>) -> anyhow::Result<()> {
+    if timings.iter().any(|t| t.digest != timings[0].digest) {
+        anyhow::bail!("the runs of the {name} gave different state digests: not deterministic");
+    }
+    timings.sort_by(|a, b| a.wall.total_cmp(&b.wall));
+    let median = &timings[(timings.len() - 1) / 2];
+    let (fastest, slowest) = (&timings[0], &timings[timings.len() - 1]);
     println!(
-        "    state digest {:016x} (equal digests: bit-identical runs)",
-        sph_core::checkpoint::state_digest(sim)
+        "{name}, median of {} runs: {:.3e} particle updates/s, {:.3e} neighbour interactions/s, wall = {:.2} s (runs: {:.3e} to {:.3e} updates/s; same digest)",
+        timings.len(),
+        median.updates_per_second,
+        median.interactions_per_second,
+        median.wall,
+        slowest.updates_per_second,
+        fastest.updates_per_second,
     );
     Ok(())
 }
 
-fn ring_2d(quick: bool) -> anyhow::Result<()> {
+fn ring_2d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
     let n = if quick { 10_000 } else { 80_000 };
     let ic = RingSetup {
         particles: n,
@@ -90,7 +122,9 @@ fn ring_2d(quick: bool) -> anyhow::Result<()> {
         cfg,
         Box::new(sph_core::switch::NoSwitch),
     )?;
-    compare_trees("2D ring", &sim);
+    if compare {
+        compare_trees("2D ring", &sim);
+    }
     report(
         "2D ring, global steps, AV on",
         &mut sim,
@@ -98,7 +132,7 @@ fn ring_2d(quick: bool) -> anyhow::Result<()> {
     )
 }
 
-fn disc_3d(quick: bool) -> anyhow::Result<()> {
+fn disc_3d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
     // Σ ∝ R^-1 from 5 to 15 au, H/R = 0.05 at 10 au, c ∝ R^-1/2 (H/R ∝ R^{1/2}·... flared),
     // ρ Gaussian in z with scale height H = c/Ω.
     let n = if quick { 10_000 } else { 80_000 };
@@ -142,7 +176,9 @@ fn disc_3d(quick: bool) -> anyhow::Result<()> {
         cfg,
         Box::new(sph_core::switch::NoSwitch),
     )?;
-    compare_trees("3D disc", &sim);
+    if compare {
+        compare_trees("3D disc", &sim);
+    }
     report("3D disc, block steps, 0.2 orbit at 10 au", &mut sim, 1)
 }
 
@@ -230,13 +266,30 @@ pub enum Case {
     Disc3d,
 }
 
-pub fn run(threads: Option<usize>, quick: bool, case: Option<Case>) -> anyhow::Result<()> {
+/// Runs the chosen cases, each `repeat` times from the same initial state (the tree
+/// comparison only on the first); with more than one run, a case ends with the median.
+pub fn run(
+    threads: Option<usize>,
+    quick: bool,
+    case: Option<Case>,
+    repeat: usize,
+) -> anyhow::Result<()> {
+    type CaseRun = fn(bool, bool) -> anyhow::Result<Timing>;
+    let cases: [(Case, &str, CaseRun); 2] = [
+        (Case::Ring2d, "2D ring", ring_2d),
+        (Case::Disc3d, "3D disc", disc_3d),
+    ];
     repro::runner::with_threads(threads, || -> anyhow::Result<()> {
-        if case != Some(Case::Disc3d) {
-            ring_2d(quick)?;
-        }
-        if case != Some(Case::Ring2d) {
-            disc_3d(quick)?;
+        for (which, name, run_case) in cases {
+            if case.is_some_and(|c| c != which) {
+                continue;
+            }
+            let timings = (0..repeat)
+                .map(|k| run_case(quick, k == 0))
+                .collect::<anyhow::Result<Vec<_>>>()?;
+            if repeat > 1 {
+                summarise(name, timings)?;
+            }
         }
         Ok(())
     })?

@@ -3,7 +3,7 @@
 //! - `cargo xtask list`: every experiment file with its one-line description;
 //! - `cargo xtask repro NAME...|all [--scale ci|paper] [--threads N] [--seed S] [--out DIR]
 //!   [--case LABEL]... [--resume [--merge DIR]...]`;
-//! - `cargo xtask bench [--threads N]`: engine throughput.
+//! - `cargo xtask bench [--threads N] [--repeat N]`: engine throughput.
 
 mod bench;
 
@@ -67,6 +67,10 @@ enum Command {
         /// Run one case only (default: both).
         #[arg(long, value_enum)]
         case: Option<bench::Case>,
+        /// Run each case this many times and report the median (this machine's speed
+        /// varies by a third between runs).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=100))]
+        repeat: u32,
     },
 }
 
@@ -181,7 +185,8 @@ fn main() -> anyhow::Result<()> {
             threads,
             quick,
             case,
-        } => bench::run(threads, quick, case)?,
+            repeat,
+        } => bench::run(threads, quick, case, repeat as usize)?,
     }
     Ok(())
 }
