@@ -971,8 +971,8 @@ impl<const D: usize> Simulation<D> {
         // for the density gather's candidates, then for the symmetric list), so that a
         // substep allocates nothing per particle once the lists have grown.
         // Lists are handed to the threads in runs of this many, and the next but one is
-        // prefetched while one is worked on: each list is its own allocation, scattered
-        // through memory once the particles have been renumbered.
+        // prefetched while one is worked on: each list is its own allocation (laid out in
+        // particle order by `reindex_particles`, but moved when it outgrows its room).
         const LISTS_PER_TASK: usize = 256;
         let mut lists: Vec<Vec<u32>> = active
             .iter()
