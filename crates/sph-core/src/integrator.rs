@@ -967,13 +967,13 @@ impl<const D: usize> Simulation<D> {
             tolerance: cfg.h_tolerance,
             max_iterations: 100,
         };
-        // Each active particle's neighbour list is taken out and reused as a buffer (first
-        // for the density gather's candidates, then for the symmetric list), so that a
-        // substep allocates nothing per particle once the lists have grown.
         // Lists are handed to the threads in runs of this many, and the next but one is
         // prefetched while one is worked on: each list is its own allocation (laid out in
         // particle order by `reindex_particles`, but moved when it outgrows its room).
         const LISTS_PER_TASK: usize = 256;
+        // Each active particle's neighbour list is taken out and reused as a buffer (first
+        // for the density gather's candidates, then for the symmetric list), so that a
+        // substep allocates nothing per particle once the lists have grown.
         let mut lists: Vec<Vec<u32>> = active
             .iter()
             .map(|&i| std::mem::take(&mut self.neighbours[i as usize]))
@@ -1093,6 +1093,7 @@ impl<const D: usize> Simulation<D> {
                 .zip(lists.par_chunks_mut(LISTS_PER_TASK))
                 .map(|(active, lists)| {
                     let mut pairs = Vec::new();
+                    let (x, h) = (&p.position, &p.smoothing_length);
                     for k in 0..active.len() {
                         if let Some(next) = lists.get(k + 2) {
                             neighbours::prefetch(next);
@@ -1102,7 +1103,6 @@ impl<const D: usize> Simulation<D> {
                             radius: &radius,
                             pairs: &mut pairs,
                         };
-                        let (x, h) = (&p.position, &p.smoothing_length);
                         neighbours::sift_gather(&domain, x, h, i as usize, list, Some(reached));
                     }
                     pairs
