@@ -26,7 +26,7 @@ use crate::forces::{self, Viscosity};
 use crate::gradients;
 use crate::gravity::{Body, PointMass};
 use crate::kernel::{Kernel, eta_for_neighbours};
-use crate::neighbours::{self, Reaching, Tree};
+use crate::neighbours::{self, Tree};
 use crate::particles::{self, NeighbourView, PairFactors, Particles, divergence, reindex_by};
 use crate::switch::{SwitchContext, ViscositySwitch};
 use rayon::prelude::*;
@@ -1108,11 +1108,8 @@ impl<const D: usize> Simulation<D> {
                     pairs
                 })
                 .collect();
-            let reaching = Reaching::from_pairs(tree, &pairs);
-            active
-                .par_iter()
-                .zip(lists.par_iter_mut())
-                .for_each(|(&i, list)| list.extend_from_slice(reaching.of(i as usize)));
+            // (Every particle is active, in order: list k is particle k's.)
+            neighbours::append_reaching(tree, &pairs, &mut lists, LISTS_PER_TASK);
         } else {
             let reaching_leaves: Vec<Vec<u32>> = groups.map(|members| {
                 let (lo, hi) =

@@ -13,6 +13,7 @@
 
 use crate::Vector;
 use crate::boundary::Domain;
+use rayon::prelude::*;
 
 /// Particles per leaf (at most; a leaf holds 4 to 8).
 const LEAF_SIZE: usize = 8;
@@ -121,48 +122,61 @@ fn build_into<const D: usize>(
     }
 }
 
-/// For every particle i, the particles j with R_i ≤ |r_ij| < 2h_j, R_i being the radius of
-/// i's gather: what [`Tree::reaching_beyond`] returns, all sets in one array, found from
-/// the gathers themselves when every particle has just made one (see [`sift_gather`]).
-#[derive(Debug, Clone, Default)]
-pub struct Reaching {
-    /// Particle i's set is `members[start[i]..start[i + 1]]`.
-    start: Vec<u32>,
-    members: Vec<u32>,
-}
-
-impl Reaching {
-    /// Files the pairs (i, j), j reaching i from beyond i's gather, by i (any number of
-    /// batches, in any order), each set ordered by tree slot as [`Tree::reaching_beyond`]
-    /// returns it. A pair must appear once.
-    pub fn from_pairs<const D: usize>(tree: &Tree<D>, batches: &[Vec<(u32, u32)>]) -> Self {
-        let n = tree.order.len();
-        let pairs = || batches.iter().flatten();
-        // A counting sort by i, then each (short) set sorted by slot.
-        let mut start = vec![0u32; n + 1];
-        for &(i, _) in pairs() {
-            start[i as usize + 1] += 1;
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut next = start.clone();
-        let mut members = vec![0u32; start[n] as usize];
-        for &(i, j) in pairs() {
-            members[next[i as usize] as usize] = j;
-            next[i as usize] += 1;
-        }
-        for i in 0..n {
-            members[start[i] as usize..start[i + 1] as usize]
-                .sort_unstable_by_key(|&j| tree.slot_of[j as usize]);
-        }
-        Reaching { start, members }
-    }
-
-    /// The particles that reach particle `i` from beyond its gather, in slot order.
-    pub fn of(&self, i: usize) -> &[u32] {
-        &self.members[self.start[i] as usize..self.start[i + 1] as usize]
-    }
+/// Appends to every particle's list (`lists[i]` is particle i's, holding its sifted gather)
+/// the particles j with R_i ≤ |r_ij| < 2h_j, R_i being the radius of i's gather: what
+/// [`Tree::reaching_beyond`] returns, in the same order (by tree slot), found from the
+/// gathers themselves when every particle has just made one (see [`sift_gather`]).
+/// `batches` hold the pairs (i, j), in any number of batches and any order, each pair once.
+///
+/// In parallel, and in two passes that each touch a pair once: every batch files its pairs
+/// by the run of `lists_per_task` consecutive lists their i falls in (a counting sort),
+/// then every run of lists takes its pairs from each batch and sorts each list's new tail by
+/// slot. The slots are distinct, so the order is that of the slots whatever the batches'.
+pub fn append_reaching<const D: usize>(
+    tree: &Tree<D>,
+    batches: &[Vec<(u32, u32)>],
+    lists: &mut [Vec<u32>],
+    lists_per_task: usize,
+) {
+    assert!(lists_per_task > 0, "runs of at least one list");
+    let runs = lists.len().div_ceil(lists_per_task);
+    let run_of = |i: u32| i as usize / lists_per_task;
+    // Per batch: its pairs ordered by run, and where each run's pairs start.
+    let filed: Vec<_> = batches
+        .par_iter()
+        .map(|pairs| {
+            let mut start = vec![0u32; runs + 1];
+            for &(i, _) in pairs {
+                start[run_of(i) + 1] += 1;
+            }
+            for run in 0..runs {
+                start[run + 1] += start[run];
+            }
+            let mut next = start.clone();
+            let mut by_run = vec![(0, 0); pairs.len()];
+            for &(i, j) in pairs {
+                let at = &mut next[run_of(i)];
+                by_run[*at as usize] = (i, j);
+                *at += 1;
+            }
+            (by_run, start)
+        })
+        .collect();
+    lists
+        .par_chunks_mut(lists_per_task)
+        .enumerate()
+        .for_each(|(run, lists)| {
+            let first = run * lists_per_task;
+            let sifted: Vec<usize> = lists.iter().map(Vec::len).collect();
+            for (by_run, start) in &filed {
+                for &(i, j) in &by_run[start[run] as usize..start[run + 1] as usize] {
+                    lists[i as usize - first].push(j);
+                }
+            }
+            for (list, &from) in lists.iter_mut().zip(&sifted) {
+                list[from..].sort_unstable_by_key(|&j| tree.slot_of[j as usize]);
+            }
+        });
 }
 
 /// Where [`sift_gather`] records the pairs beyond the other particles' gathers.
@@ -181,7 +195,7 @@ pub struct ReachedPairs<'a> {
 /// With `reached` given, it also appends to `reached.pairs` the (j, i) with
 /// R_j ≤ r_ij < 2h_i: the particles i reaches from beyond their own gathers. Such a pair,
 /// r_ij < 2h_i < R_i, is in i's gather, so when every particle has just gathered, these
-/// pairs, filed by [`Reaching::from_pairs`], are every reaching set: the tree need not be
+/// pairs, filed by [`append_reaching`], are every reaching set: the tree need not be
 /// walked again. They pass `reaching_beyond`'s own test, on the same squared distance
 /// (x_i − x_j summed over axes in order, whose square is that of x_j − x_i) against the
 /// same R_j² and (2h_i)², so the sets are the walk's to the last particle. Open space only

@@ -2,12 +2,12 @@
 //! same particles in the same order as the per-particle walks they replace, so that every
 //! neighbour sum is unchanged: on random particles whose smoothing lengths vary 10x, in 2D
 //! and 3D, freshly built and after the particles moved and the tree was refitted. And the
-//! reaching sets read off every particle's gather (`sift_gather`, `Reaching::from_pairs`)
+//! reaching sets read off every particle's gather (`sift_gather`, `append_reaching`)
 //! are those of the reaching query, particle for particle and in the same order.
 mod common;
 use sph_core::Vector;
 use sph_core::boundary::Domain;
-use sph_core::neighbours::{ReachedPairs, Reaching, Tree, sift_gather};
+use sph_core::neighbours::{ReachedPairs, Tree, append_reaching, sift_gather};
 
 fn groups_by_leaf<const D: usize>(tree: &Tree<D>, n: usize) -> Vec<Vec<usize>> {
     let mut by_leaf = std::collections::BTreeMap::<u32, Vec<usize>>::new();
@@ -155,19 +155,20 @@ fn check_sifted<const D: usize>(tree: &Tree<D>, x: &[Vector<D>], h: &[f64]) -> u
         assert_eq!(list, symmetric, "sifted gather of particle {i}");
         lists.push(list);
     }
-    // Filed in two batches, the later particles' first: the order of the batches must not
-    // matter.
+    // Filed in two batches, the later particles' first, by runs of 7 lists (which do not
+    // divide the particle number): neither may matter.
     let (early, late) = pairs.split_at(pairs.len() / 2);
-    let reaching = Reaching::from_pairs(tree, &[late.to_vec(), early.to_vec()]);
+    let sifted: Vec<usize> = lists.iter().map(Vec::len).collect();
+    append_reaching(tree, &[late.to_vec(), early.to_vec()], &mut lists, 7);
     let mut nonempty = 0;
     for i in 0..n {
         let mut walked = Vec::new();
         tree.reaching_beyond(&x[i], radius[i], &mut walked);
-        assert_eq!(reaching.of(i), &walked[..], "reaching set of particle {i}");
+        let reaching = &lists[i][sifted[i]..];
+        assert_eq!(reaching, &walked[..], "reaching set of particle {i}");
         nonempty += usize::from(!walked.is_empty());
         // The two parts make the whole symmetric list, each pair once.
         let mut all = lists[i].clone();
-        all.extend_from_slice(reaching.of(i));
         let brute = (0..n as u32).filter(|&j| {
             let reach = 2.0 * h[i].max(h[j as usize]);
             j as usize != i && (x[j as usize] - x[i]).norm_squared() < reach * reach
