@@ -211,19 +211,28 @@ pub fn sift_gather<const D: usize>(
     let xi = position[i];
     let hi = smoothing_length[i];
     let keep = |j: u32, r2: f64| {
-        let reach = 2.0 * hi.max(smoothing_length[j as usize]);
-        j as usize != i && r2 < reach * reach
+        // max(h_i, h_j) as a compare and a select: the smoothing lengths are finite, so
+        // `f64::max`'s care for NaN is not needed. (With the open-space distance below:
+        // the 2D bench's lists phase −5 %.)
+        let hj = smoothing_length[j as usize];
+        let reach = 2.0 * if hj > hi { hj } else { hi };
+        (j as usize != i) & (r2 < reach * reach)
     };
-    let distance_sq = |j: u32| domain.separation(&position[j as usize], &xi).norm_squared();
     match reached {
-        None => retain_unbranched(gather, |j| keep(j, distance_sq(j))),
+        None => retain_unbranched(gather, |j| {
+            keep(
+                j,
+                domain.separation(&position[j as usize], &xi).norm_squared(),
+            )
+        }),
         Some(ReachedPairs { radius, pairs }) => {
-            debug_assert!(domain.period.is_none(), "reaching pairs in a periodic box");
+            assert!(domain.period.is_none(), "reaching pairs in a periodic box");
             // (2h_i)² as `Tree::refresh_h_max` computes it.
             let reach_i = 2.0 * hi;
             let reach_sq_i = reach_i * reach_i;
             retain_unbranched(gather, |j| {
-                let r2 = distance_sq(j);
+                // x_j − x_i, as `Domain::separation` takes it in open space.
+                let r2 = (position[j as usize] - xi).norm_squared();
                 let r = radius[j as usize];
                 // All three tests taken (`&`, not `&&`): the one branch is on their rare
                 // conjunction, not on r2 < (2h_i)², which is a coin toss.
