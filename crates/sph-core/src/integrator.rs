@@ -326,12 +326,58 @@ impl LeafGroups {
         self.group_of.get(k).map(|&g| g as usize)
     }
 
-    /// `f(members)` for every group, in parallel, in group order.
-    fn map<T: Send>(&self, f: impl Fn(&[usize]) -> T + Sync + Send) -> Vec<T> {
-        (0..self.start.len() - 1)
+    /// For every group, in parallel, the leaves `find(members, leaves)` appends to `leaves`
+    /// and the radius it returns, gathered in one array. Each task fills one buffer for a
+    /// run of groups, so that a step allocates once per run, not once per group (the 2D
+    /// bench has 14 000 groups a step).
+    fn find_leaves(&self, find: impl Fn(&[usize], &mut Vec<u32>) -> f64 + Sync) -> GroupLeaves {
+        const GROUPS_PER_RUN: usize = 64;
+        let groups = self.start.len() - 1;
+        let runs: Vec<(Vec<u32>, Vec<usize>, Vec<f64>)> = (0..groups.div_ceil(GROUPS_PER_RUN))
             .into_par_iter()
-            .map(|g| f(&self.members[self.start[g]..self.start[g + 1]]))
-            .collect()
+            .map(|run| {
+                let in_run = run * GROUPS_PER_RUN..((run + 1) * GROUPS_PER_RUN).min(groups);
+                // Sized for the usual few dozen leaves a group.
+                let mut leaves = Vec::with_capacity(64 * in_run.len());
+                let (mut ends, mut radius) = (Vec::new(), Vec::new());
+                for g in in_run {
+                    radius.push(find(
+                        &self.members[self.start[g]..self.start[g + 1]],
+                        &mut leaves,
+                    ));
+                    ends.push(leaves.len());
+                }
+                (leaves, ends, radius)
+            })
+            .collect();
+        let total = runs.iter().map(|(leaves, _, _)| leaves.len()).sum();
+        let mut found = GroupLeaves {
+            leaves: Vec::with_capacity(total),
+            start: Vec::with_capacity(groups + 1),
+            radius: Vec::with_capacity(groups),
+        };
+        found.start.push(0);
+        for (leaves, ends, radius) in runs {
+            let base = found.leaves.len();
+            found.start.extend(ends.iter().map(|&end| base + end));
+            found.leaves.extend_from_slice(&leaves);
+            found.radius.extend_from_slice(&radius);
+        }
+        found
+    }
+}
+
+/// Leaves found for each leaf group ([`LeafGroups::find_leaves`]), with a radius each.
+struct GroupLeaves {
+    /// Group g's leaves are `leaves[start[g]..start[g + 1]]`.
+    leaves: Vec<u32>,
+    start: Vec<usize>,
+    radius: Vec<f64>,
+}
+
+impl GroupLeaves {
+    fn of(&self, g: usize) -> &[u32] {
+        &self.leaves[self.start[g]..self.start[g + 1]]
     }
 }
 
@@ -998,17 +1044,14 @@ impl<const D: usize> Simulation<D> {
         // In open space the tree is walked once per leaf's group of active particles, not
         // once per particle (the same candidates, in the same order; see `Tree::gather_among`).
         let groups = LeafGroups::new(tree, active, domain.period.is_none());
-        let near: Vec<(Vec<u32>, f64)> = groups.map(|members| {
+        let near = groups.find_leaves(|members, leaves| {
             let (lo, hi) = bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
             let radius = members
                 .iter()
                 .map(|&k| density::search_radius(h_guess[k]))
                 .fold(0.0, f64::max);
-            // Sized for the usual few dozen leaves: one allocation per group, not a doubling
-            // series.
-            let mut leaves = Vec::with_capacity(64);
-            tree.leaves_near(&lo, &hi, radius, &mut leaves);
-            (leaves, radius)
+            tree.leaves_near(&lo, &hi, radius, leaves);
+            radius
         });
         let states: Vec<_> = lists
             .par_chunks_mut(LISTS_PER_TASK)
@@ -1030,8 +1073,8 @@ impl<const D: usize> Simulation<D> {
                         h_guess[k],
                         &params,
                         groups.of(k).map(|g| density::NearLeaves {
-                            leaves: &near[g].0,
-                            radius: near[g].1,
+                            leaves: near.of(g),
+                            radius: near.radius[g],
                         }),
                         buf,
                     )?;
@@ -1111,16 +1154,15 @@ impl<const D: usize> Simulation<D> {
             // (Every particle is active, in order: list k is particle k's.)
             neighbours::append_reaching(tree, &pairs, &mut lists, LISTS_PER_TASK);
         } else {
-            let reaching_leaves: Vec<Vec<u32>> = groups.map(|members| {
+            let reaching_leaves = groups.find_leaves(|members, leaves| {
                 let (lo, hi) =
                     bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
                 let radius = members
                     .iter()
                     .map(|&k| states[k].search_radius)
                     .fold(f64::INFINITY, f64::min);
-                let mut leaves = Vec::with_capacity(64);
-                tree.leaves_reaching(&lo, &hi, radius, &mut leaves);
-                leaves
+                tree.leaves_reaching(&lo, &hi, radius, leaves);
+                radius
             });
             active
                 .par_iter()
@@ -1140,7 +1182,7 @@ impl<const D: usize> Simulation<D> {
                     let radius = states[k].search_radius;
                     match groups.of(k) {
                         Some(g) => {
-                            tree.reaching_beyond_among(&reaching_leaves[g], &xi, radius, list);
+                            tree.reaching_beyond_among(reaching_leaves.of(g), &xi, radius, list);
                             Ok(())
                         }
                         None => domain.for_images(&xi, 2.0 * tree.h_max(), |image| {
