@@ -1237,8 +1237,13 @@ impl<const D: usize> Simulation<D> {
             let gated = cfg.av_only_where_converging
                 && divergence(&self.particles.velocity_gradient[i]) > 0.0;
             let f = if gated { 0.0 } else { f };
-            self.particles.av_multiplier[i] = f;
-            self.pair_factors[i].av_multiplier = f;
+            // Written only where it changed (compared bit for bit): a switch that leaves
+            // most multipliers as they were (`none` leaves every one at 1) then touches
+            // none of the pair factors' cache lines.
+            if self.particles.av_multiplier[i].to_bits() != f.to_bits() {
+                self.particles.av_multiplier[i] = f;
+                self.pair_factors[i].av_multiplier = f;
+            }
         }
         lap(&mut phases.switch);
 
