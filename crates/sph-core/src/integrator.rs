@@ -339,7 +339,8 @@ impl LeafGroups {
                 let in_run = run * GROUPS_PER_RUN..((run + 1) * GROUPS_PER_RUN).min(groups);
                 // Sized for the usual few dozen leaves a group.
                 let mut leaves = Vec::with_capacity(64 * in_run.len());
-                let (mut ends, mut radius) = (Vec::new(), Vec::new());
+                let mut ends = Vec::with_capacity(in_run.len());
+                let mut radius = Vec::with_capacity(in_run.len());
                 for g in in_run {
                     radius.push(find(
                         &self.members[self.start[g]..self.start[g + 1]],
