@@ -100,20 +100,11 @@ pub fn solve<const D: usize>(
         }
         let n = indices.len();
         scratch.distance.clear();
-        // In open space x_j − x_i directly (what `Domain::separation` computes there),
-        // without its test for a period on every candidate.
-        match domain.period {
-            None => scratch.distance.extend(
-                indices
-                    .iter()
-                    .map(|&p| (position[p as usize] - x).norm_squared()),
-            ),
-            Some(_) => scratch.distance.extend(
-                indices
-                    .iter()
-                    .map(|&p| domain.separation(&position[p as usize], &x).norm_squared()),
-            ),
-        }
+        scratch.distance.extend(
+            indices
+                .iter()
+                .map(|&p| domain.separation(&position[p as usize], &x).norm_squared()),
+        );
         for r in scratch.distance.iter_mut() {
             *r = r.sqrt();
         }
