@@ -213,7 +213,7 @@ pub fn sift_gather<const D: usize>(
     let keep = |j: u32, r2: f64| {
         // max(h_i, h_j) as a compare and a select: the smoothing lengths are finite, so
         // `f64::max`'s care for NaN is not needed. (With the open-space distance below:
-        // the 2D bench's lists phase −5 %.)
+        // the 2D bench's lists phase −3 to −5 %, in two sets of interleaved runs.)
         let hj = smoothing_length[j as usize];
         let reach = 2.0 * if hj > hi { hj } else { hi };
         (j as usize != i) & (r2 < reach * reach)
