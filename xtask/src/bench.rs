@@ -44,10 +44,18 @@ fn report<const D: usize>(
         rayon::current_num_threads(),
         after.substeps - before.substeps
     );
+    let substeps = (after.substeps - before.substeps) as f64;
+    let years = units::code_to_years(blocks as f64 * sim.config().dt_max);
     println!(
         "    {:.3e} particle updates/s, {:.3e} neighbour interactions/s (force-loop pairs; density and gradient loops visit as many again)",
         updates / wall,
         inter / wall
+    );
+    println!(
+        "    mean active fraction {:.4}, {:.4e} updates per particle per year, time to solution {:.3} s per simulated year",
+        updates / (substeps * n as f64),
+        updates / (n as f64 * years),
+        wall / years
     );
     let ph = after.phase_seconds;
     println!(
@@ -59,6 +67,16 @@ fn report<const D: usize>(
         ph.gradients - before.phase_seconds.gradients,
         ph.switch - before.phase_seconds.switch,
         ph.forces - before.phase_seconds.forces
+    );
+    let crit = after.step_criteria.since(&before.step_criteria);
+    println!(
+        "    steps set by: Courant {:.1} %, acceleration {:.1} %, orbit fraction {:.1} %, dt_max {:.1} %; held shorter by level limits {:.1} % ({} particle steps)",
+        100.0 * crit.share(crit.courant),
+        100.0 * crit.share(crit.acceleration),
+        100.0 * crit.share(crit.orbit_fraction),
+        100.0 * crit.share(crit.dt_max),
+        100.0 * crit.share(crit.held_by_level_limits),
+        crit.steps()
     );
     let digest = sph_core::checkpoint::state_digest(sim);
     println!("    state digest {digest:016x} (equal digests: bit-identical runs)");
@@ -182,6 +200,38 @@ fn disc_3d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
     report("3D disc, block steps, 0.2 orbit at 10 au", &mut sim, 1)
 }
 
+/// The disc of `experiments/fig5.toml` (its physics and numerics, the B case) at 200 000
+/// particles, block steps from its initial state: the regime every disc run lives in,
+/// with a few per cent of the particles active in a substep.
+fn planet_2d(quick: bool, _compare: bool) -> anyhow::Result<Timing> {
+    use repro::planet_disc::PlanetExperiment;
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/fig5.toml");
+    let text =
+        std::fs::read_to_string(&file).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+    let mut exp = PlanetExperiment::parse(&text, &file)?;
+    exp.disc.particles = if quick { 20_000 } else { 200_000 };
+    let case = exp
+        .cases
+        .iter()
+        .find(|c| c.label == "B")
+        .ok_or_else(|| anyhow::anyhow!("{}: no case labelled B", file.display()))?
+        .clone();
+    let (pos, vel, mass) = repro::ic::power_law_disc(&exp.disc, exp.experiment.seed);
+    let h0 = repro::ic::disc_initial_h(&exp.disc, exp.numerics.neighbours);
+    let mut sim = Simulation::new(
+        Particles::new(pos, vel, mass, h0)?,
+        exp.point_masses(),
+        exp.engine_config(&case),
+        case.switch.build::<2>(case.alpha)?,
+    )?;
+    let blocks = (if quick { 1.0 } else { 2.0 } / exp.numerics.sample_interval_years).round();
+    report(
+        &format!("2D planet disc (fig5.toml, B), block steps, {blocks} yr"),
+        &mut sim,
+        blocks as usize,
+    )
+}
+
 /// Our tree against the kiddo crate's immutable kd-tree for the density gather, all j with
 /// |r_i − r_j| < 2.2 h_i for every particle, on one thread. Kiddo answers only this
 /// fixed-radius query; the symmetric lists also need the particles whose own, larger h_j
@@ -264,6 +314,8 @@ pub enum Case {
     Ring2d,
     /// The 3D disc, block steps.
     Disc3d,
+    /// The Figure 5 planet disc, 2D, block steps with few particles active.
+    Planet2d,
 }
 
 /// Runs the chosen cases, each `repeat` times from the same initial state (the tree
@@ -275,9 +327,10 @@ pub fn run(
     repeat: usize,
 ) -> anyhow::Result<()> {
     type CaseRun = fn(bool, bool) -> anyhow::Result<Timing>;
-    let cases: [(Case, &str, CaseRun); 2] = [
+    let cases: [(Case, &str, CaseRun); 3] = [
         (Case::Ring2d, "2D ring", ring_2d),
         (Case::Disc3d, "3D disc", disc_3d),
+        (Case::Planet2d, "2D planet disc", planet_2d),
     ];
     repro::runner::with_threads(threads, || -> anyhow::Result<()> {
         for (which, name, run_case) in cases {

@@ -177,6 +177,7 @@ fn read_finished(
             av_dissipated: f64::NAN,
             phase_seconds: PhaseSeconds::from_array(timing.phase_seconds),
             untimed_updates: 0,
+            step_criteria: timing.step_criteria,
         };
         let result = read_back_result(
             exp,

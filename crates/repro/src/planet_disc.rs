@@ -286,7 +286,8 @@ impl PlanetExperiment {
         }
     }
 
-    fn engine_config(&self, case: &PlanetCase) -> SimulationConfig {
+    /// The engine's configuration for one case (also used by `cargo xtask bench`).
+    pub fn engine_config(&self, case: &PlanetCase) -> SimulationConfig {
         let p = &self.physics;
         self.numerics.engine_config(
             true,
@@ -328,6 +329,8 @@ pub struct PlanetCaseResult {
     pub phase_seconds: [f64; 7],
     /// The particle updates since t = 0 that `phase_seconds` times.
     pub timed_updates: u64,
+    /// Particle steps set by each time-step criterion since t = 0 (checkpoints carry them).
+    pub step_criteria: sph_core::StepCriteria,
 }
 
 /// Why a case stopped before its end.
@@ -491,6 +494,7 @@ pub fn run_case(
         resumed_from_years,
         phase_seconds: sim.stats().phase_seconds.as_array(),
         timed_updates: sim.stats().particle_updates - sim.stats().untimed_updates,
+        step_criteria: sim.stats().step_criteria,
     })
 }
 
@@ -1099,6 +1103,11 @@ pub fn repro(
         case_phase_seconds = (results.iter().map(|r| r.phase_seconds.to_vec()).collect::<Vec<_>>())
         case_timed_particle_updates = (results.iter().map(|r| r.timed_updates as i64).collect::<Vec<i64>>())
         case_resumed_from_years = (results.iter().map(|r| r.resumed_from_years.unwrap_or(0.0)).collect::<Vec<f64>>())
+        step_criteria = (sph_core::StepCriteria::NAMES.to_vec())
+        case_step_criteria_percent = (results.iter().map(|r| {
+            let c = r.step_criteria;
+            c.as_array().iter().map(|&n| 100.0 * c.share(n)).collect::<Vec<f64>>()
+        }).collect::<Vec<_>>())
         experiment_file = text
     };
     std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;

@@ -264,6 +264,8 @@ pub fn run_record(
                 interactions: r.stats.interactions,
                 particle_updates_per_second: r.stats.particle_updates as f64 / r.wall_seconds,
                 phase_seconds: r.stats.phase_seconds.as_array(),
+                step_criteria: r.stats.step_criteria,
+                step_criteria_percent: runner::CriterionPercent::of(&r.stats.step_criteria),
             })
             .collect(),
         experiment_file: std::fs::read_to_string(file)?,

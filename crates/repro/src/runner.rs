@@ -194,4 +194,35 @@ pub struct CaseTiming {
     /// Wall seconds per engine phase: drift+predict, tree, density, neighbour lists,
     /// gradients, switch, forces.
     pub phase_seconds: [f64; 7],
+    /// Particle steps set by each time-step criterion (`sph_core::StepCriteria`).
+    #[serde(default)]
+    pub step_criteria: sph_core::StepCriteria,
+    /// The same as percentages of all particle steps.
+    #[serde(default)]
+    pub step_criteria_percent: CriterionPercent,
+}
+
+/// Each time-step criterion's share of the particle steps, in per cent (see
+/// `sph_core::StepCriteria`; the first four add up to 100).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct CriterionPercent {
+    pub courant: f64,
+    pub acceleration: f64,
+    pub orbit_fraction: f64,
+    pub dt_max: f64,
+    pub held_by_level_limits: f64,
+}
+
+impl CriterionPercent {
+    /// The shares of `c`'s counts.
+    pub fn of(c: &sph_core::StepCriteria) -> Self {
+        let pct = |n: u64| 100.0 * c.share(n);
+        Self {
+            courant: pct(c.courant),
+            acceleration: pct(c.acceleration),
+            orbit_fraction: pct(c.orbit_fraction),
+            dt_max: pct(c.dt_max),
+            held_by_level_limits: pct(c.held_by_level_limits),
+        }
+    }
 }

@@ -27,9 +27,9 @@ use std::path::Path;
 use thiserror::Error;
 
 const MAGIC: &[u8; 8] = b"SPHAVCK1";
-/// Version 2 added the integrated bodies' state, version 3 the code digest; files of
-/// versions 1 and 2 are still read.
-const VERSION: u32 = 3;
+/// Version 2 added the integrated bodies' state, version 3 the code digest, version 4 the
+/// time-step criterion counts; files of versions 1 to 3 are still read.
+const VERSION: u32 = 4;
 
 /// What a checkpoint must match to be resumed.
 #[derive(Debug, Clone, Copy)]
@@ -296,6 +296,9 @@ impl<const D: usize> Simulation<D> {
         e.f64(s.av_dissipated);
         e.f64s(&s.phase_seconds.as_array());
         e.u64(s.untimed_updates);
+        for count in s.step_criteria.as_array() {
+            e.u64(count);
+        }
         e.u64(self.accreted.len() as u64);
         for a in &self.accreted {
             e.u64(a.particles as u64);
@@ -425,6 +428,13 @@ impl<const D: usize> Simulation<D> {
                         .map_err(|_| "phase times: 7 values expected")?,
                 );
                 stats.untimed_updates = d.u64()?;
+                if version >= 4 {
+                    let mut counts = [0u64; 5];
+                    for c in counts.iter_mut() {
+                        *c = d.u64()?;
+                    }
+                    stats.step_criteria = crate::StepCriteria::from_array(counts);
+                }
             } else {
                 // Older files kept no timings: the updates so far were not timed.
                 stats.untimed_updates = stats.particle_updates;

@@ -27,7 +27,7 @@ use crate::gradients;
 use crate::gravity::{Body, PointMass};
 use crate::kernel::{Kernel, eta_for_neighbours};
 use crate::neighbours::{self, Tree};
-use crate::particles::{self, NeighbourView, PairFactors, Particles, divergence, reindex_by};
+use crate::particles::{self, NeighbourView, PairFactors, Particles, Renumbering, divergence};
 use crate::switch::{SwitchContext, ViscositySwitch};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -147,10 +147,108 @@ pub struct StepStats {
     /// Wall time per phase (seconds), summed over threads' common wall clock; carried
     /// across checkpoints.
     pub phase_seconds: PhaseSeconds,
+    /// Which criterion set each particle step's length (counted at each step's end, for the
+    /// step that follows).
+    pub step_criteria: StepCriteria,
     /// Particle updates that `phase_seconds` does not cover: those before a resume from a
     /// checkpoint that kept no timings (0 for a run timed throughout). The run's speed is
     /// (particle_updates − untimed_updates) / Σ phase_seconds.
     pub untimed_updates: u64,
+}
+
+/// How many particle steps each time-step criterion set: the desired step is the smallest
+/// of C_cour h/v_sig, C_acc sqrt(h/|a|), f_orb 2π/Ω_K and dt_max (ties go to the first
+/// named); the level is then the largest power-of-two step not above it, unless a level
+/// limit holds the particle on a shorter one.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct StepCriteria {
+    /// C_cour h/v_sig (`courant`).
+    pub courant: u64,
+    /// C_acc sqrt(h/|a|) (`acceleration_factor`).
+    pub acceleration: u64,
+    /// f_orb 2π/Ω_K (`orbit_fraction`).
+    pub orbit_fraction: u64,
+    /// The longest step, dt_max.
+    pub dt_max: u64,
+    /// Of all the above, the steps that a level limit made shorter than their criterion
+    /// asked: a larger step waits until the clock is aligned with it, and in global
+    /// stepping every particle takes the smallest step of all.
+    pub held_by_level_limits: u64,
+}
+
+impl StepCriteria {
+    /// The counters in the order of [`StepCriteria::NAMES`].
+    pub fn as_array(&self) -> [u64; 5] {
+        [
+            self.courant,
+            self.acceleration,
+            self.orbit_fraction,
+            self.dt_max,
+            self.held_by_level_limits,
+        ]
+    }
+
+    /// The names of the counters.
+    pub const NAMES: [&'static str; 5] = [
+        "courant",
+        "acceleration",
+        "orbit_fraction",
+        "dt_max",
+        "held_by_level_limits",
+    ];
+
+    /// The inverse of [`StepCriteria::as_array`].
+    pub fn from_array(a: [u64; 5]) -> Self {
+        let [
+            courant,
+            acceleration,
+            orbit_fraction,
+            dt_max,
+            held_by_level_limits,
+        ] = a;
+        Self {
+            courant,
+            acceleration,
+            orbit_fraction,
+            dt_max,
+            held_by_level_limits,
+        }
+    }
+
+    /// Steps counted (each step is set by exactly one of the four criteria).
+    pub fn steps(&self) -> u64 {
+        self.courant + self.acceleration + self.orbit_fraction + self.dt_max
+    }
+
+    /// `part` over [`Self::steps`] (0 before any step).
+    pub fn share(&self, part: u64) -> f64 {
+        part as f64 / self.steps().max(1) as f64
+    }
+
+    /// Counts one step set by `criterion`.
+    fn count(&mut self, criterion: Criterion) {
+        match criterion {
+            Criterion::Courant => self.courant += 1,
+            Criterion::Acceleration => self.acceleration += 1,
+            Criterion::OrbitFraction => self.orbit_fraction += 1,
+            Criterion::DtMax => self.dt_max += 1,
+        }
+    }
+
+    /// The counts accumulated since `earlier`.
+    pub fn since(&self, earlier: &Self) -> Self {
+        let (a, b) = (self.as_array(), earlier.as_array());
+        Self::from_array(std::array::from_fn(|k| a[k] - b[k]))
+    }
+}
+
+/// The criterion that set a desired step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Criterion {
+    Courant,
+    Acceleration,
+    OrbitFraction,
+    DtMax,
 }
 
 /// Where the wall time of the force computation goes.
@@ -391,6 +489,40 @@ fn bounding_box<const D: usize>(points: impl Iterator<Item = Vector<D>>) -> (Vec
         ),
         |(lo, hi), x| (lo.inf(&x), hi.sup(&x)),
     )
+}
+
+/// A particle's desired step and the criterion that set it: the smallest of
+/// C_cour h/v_sig, C_acc sqrt(h/|a|) (if a ≠ 0), f_orb 2π/Ω (if the point masses pull,
+/// Ω² = Σ G M/(d² + ε²)^{3/2}) and dt_max, ties going to the first.
+fn desired_step<const D: usize>(
+    cfg: &SimulationConfig,
+    smoothing_length: f64,
+    acceleration: &Vector<D>,
+    signal_speed: f64,
+    omega_squared: f64,
+) -> (f64, Criterion) {
+    let h = smoothing_length;
+    let mut best = (
+        cfg.courant * h / signal_speed.max(1e-300),
+        Criterion::Courant,
+    );
+    let a = acceleration.norm();
+    if a > 0.0 {
+        let dt = cfg.acceleration_factor * (h / a).sqrt();
+        if dt < best.0 {
+            best = (dt, Criterion::Acceleration);
+        }
+    }
+    if omega_squared > 0.0 {
+        let dt = cfg.orbit_fraction * 2.0 * PI / omega_squared.sqrt();
+        if dt < best.0 {
+            best = (dt, Criterion::OrbitFraction);
+        }
+    }
+    if cfg.dt_max < best.0 {
+        best = (cfg.dt_max, Criterion::DtMax);
+    }
+    best
 }
 
 /// A running simulation.
@@ -805,14 +937,7 @@ impl<const D: usize> Simulation<D> {
         for (k, &o) in indices.iter().enumerate() {
             new_index[o] = k as u32;
         }
-        self.particles.reindex(indices);
-        self.switch.reindex(indices);
-        reindex_by(&mut self.level, indices);
-        reindex_by(&mut self.step_start, indices);
-        reindex_by(&mut self.velocity_half, indices);
-        reindex_by(&mut self.predicted, indices);
-        reindex_by(&mut self.pair_factors, indices);
-        reindex_by(&mut self.smoothing_length_rate, indices);
+        self.renumber_arrays(&Renumbering::Gather(indices));
         // The lists are allocated afresh one after another in the new order, so that they lie
         // in memory in particle order, each with room to be refilled by the next density
         // gather (a few more candidates than neighbours) without being moved.
@@ -832,6 +957,78 @@ impl<const D: usize> Simulation<D> {
             .collect();
         self.tree = Tree::default();
         new_index
+    }
+
+    /// Removes the particles `removed` (distinct indices) in place: the survivors beyond the
+    /// new particle count move into the removed ones' places, all others keep their index.
+    /// The lists of the particles in `active` (old numbers) are renumbered in place, and the tree keeps its topology with the
+    /// removed particles' slots taken out ([`Tree::remove_particles`]), so the survivors'
+    /// neighbour sums keep their order and the cost is O(N) simple passes, not a rebuild
+    /// (accretion in the planet-disc bench removed a particle in every other substep).
+    /// Returns each old particle's new index (`u32::MAX` if removed).
+    fn remove_particles(&mut self, removed: &[usize], active: &[u32]) -> Vec<u32> {
+        let n = self.particles.len();
+        let mut is_removed = vec![false; n];
+        for &r in removed {
+            is_removed[r] = true;
+        }
+        let len = n - removed.len();
+        let holes = (0..len).filter(|&k| is_removed[k]);
+        let sources = (len..n).filter(|&k| !is_removed[k]);
+        let moves: Vec<(usize, usize)> = holes.zip(sources).collect();
+        let mut new_index: Vec<u32> = (0..n as u32).collect();
+        for (k, &gone) in is_removed.iter().enumerate() {
+            if gone {
+                new_index[k] = u32::MAX;
+            }
+        }
+        for &(hole, source) in &moves {
+            new_index[source] = hole as u32;
+        }
+        let renumbering = Renumbering::FillHoles { moves: &moves, len };
+        self.renumber_arrays(&renumbering);
+        renumbering.apply(&mut self.neighbours);
+        // Only the lists of the particles active now are renumbered: an inactive particle's
+        // list is read next as the buffer of its next gather (lists are valid for active
+        // particles, see `SwitchContext::neighbours`), and at a synchronisation point every
+        // particle is active.
+        let mut lists: Vec<Vec<u32>> = active
+            .iter()
+            .map(|&i| new_index[i as usize])
+            .filter(|&i| i != u32::MAX)
+            .map(|i| std::mem::take(&mut self.neighbours[i as usize]))
+            .collect();
+        lists.par_iter_mut().for_each(|list| {
+            list.retain_mut(|j| {
+                *j = new_index[*j as usize];
+                *j != u32::MAX
+            })
+        });
+        let survivors = active
+            .iter()
+            .map(|&i| new_index[i as usize])
+            .filter(|&i| i != u32::MAX);
+        for (i, list) in survivors.zip(lists) {
+            self.neighbours[i as usize] = list;
+        }
+        if !self.tree.is_empty() {
+            self.tree.remove_particles(&new_index, &renumbering);
+        }
+        new_index
+    }
+
+    /// Applies `renumbering` to every per-particle array but the neighbour lists, and to
+    /// the switch's state.
+    fn renumber_arrays(&mut self, renumbering: &Renumbering) {
+        let old_len = self.particles.len();
+        self.particles.renumber(renumbering);
+        self.switch.reindex(&renumbering.indices(old_len));
+        renumbering.apply(&mut self.level);
+        renumbering.apply(&mut self.step_start);
+        renumbering.apply(&mut self.velocity_half);
+        renumbering.apply(&mut self.predicted);
+        renumbering.apply(&mut self.pair_factors);
+        renumbering.apply(&mut self.smoothing_length_rate);
     }
 
     /// Accretion, at the end of every particle's own step: of the particles in `active`
@@ -896,8 +1093,8 @@ impl<const D: usize> Simulation<D> {
                 self.point_masses[k].mass = total;
             }
         }
-        let survivors: Vec<usize> = (0..n).filter(|&i| keep[i]).collect();
-        let new_index = self.reindex_particles(&survivors);
+        let removed: Vec<usize> = taken.iter().map(|&(i, _)| i).collect();
+        let new_index = self.remove_particles(&removed, &active);
         active
             .iter()
             .zip(dt)
@@ -910,6 +1107,9 @@ impl<const D: usize> Simulation<D> {
     fn assign_levels(&mut self, active: &[u32], dt: &[f64], initial: bool) -> Result<(), SphError> {
         let max_l = self.config.max_levels;
         let dt_min = self.config.dt_max / (1u64 << max_l) as f64;
+        // Each particle's level without the limits (alignment, global steps), to count
+        // the steps they shortened.
+        let mut natural = Vec::with_capacity(active.len());
         for (k, &i) in active.iter().enumerate() {
             let i = i as usize;
             let want = dt[k];
@@ -931,7 +1131,9 @@ impl<const D: usize> Simulation<D> {
                     ),
                 });
             }
+            let unheld = self.level_for(want, self.level[i], true);
             self.level[i] = self.level_for(want, self.level[i], initial);
+            natural.push(unheld);
         }
         if self.config.stepping == TimeStepping::Global {
             let bodies = self.bodies.iter().flatten().map(|b| b.level);
@@ -941,6 +1143,12 @@ impl<const D: usize> Simulation<D> {
                 b.level = deepest;
             }
         }
+        let held = active
+            .iter()
+            .zip(&natural)
+            .filter(|&(&i, &unheld)| self.level[i as usize] > unheld)
+            .count();
+        self.stats.step_criteria.held_by_level_limits += held as u64;
         Ok(())
     }
 
@@ -1282,23 +1490,22 @@ impl<const D: usize> Simulation<D> {
                     f.acceleration += m.acceleration(&x, at);
                     omega2 += m.omega_squared(&x, at);
                 }
-                let h = p.smoothing_length[i];
-                let mut dt = cfg.courant * h / f.signal_speed.max(1e-300);
-                let a = f.acceleration.norm();
-                if a > 0.0 {
-                    dt = dt.min(cfg.acceleration_factor * (h / a).sqrt());
-                }
-                if omega2 > 0.0 {
-                    dt = dt.min(cfg.orbit_fraction * 2.0 * PI / omega2.sqrt());
-                }
-                (f, dt.min(cfg.dt_max))
+                let (dt, criterion) = desired_step(
+                    &cfg,
+                    p.smoothing_length[i],
+                    &f.acceleration,
+                    f.signal_speed,
+                    omega2,
+                );
+                (f, dt, criterion)
             })
             .collect();
         let mut interactions = 0u64;
         let mut heating = 0.0;
         let mut new_dt = Vec::with_capacity(active.len());
         let step = self.stats.substeps;
-        for (k, (&i, (f, dt_i))) in active.iter().zip(results).enumerate() {
+        for (k, (&i, (f, dt_i, criterion))) in active.iter().zip(results).enumerate() {
+            self.stats.step_criteria.count(criterion);
             let i = i as usize;
             let part = &mut self.particles;
             part.acceleration[i] = f.acceleration;

@@ -26,7 +26,9 @@ pub mod switch;
 pub mod units;
 
 pub use error::SphError;
-pub use integrator::{PhaseSeconds, Simulation, SimulationConfig, StepStats, TimeStepping};
+pub use integrator::{
+    PhaseSeconds, Simulation, SimulationConfig, StepCriteria, StepStats, TimeStepping,
+};
 pub use kernel::Kernel;
 pub use particles::Particles;
 

@@ -13,6 +13,7 @@
 
 use crate::Vector;
 use crate::boundary::Domain;
+use crate::particles::Renumbering;
 use rayon::prelude::*;
 
 /// Particles per leaf (at most; a leaf holds 4 to 8).
@@ -509,6 +510,54 @@ impl<const D: usize> Tree<D> {
 
     fn outside_reach(node: &Node<D>, x: &Vector<D>) -> bool {
         (0..D).any(|a| x[a] < node.reach_lo[a] || x[a] > node.reach_hi[a])
+    }
+
+    /// Takes the particles that `new_index` maps to `u32::MAX` out of the tree and
+    /// renumbers the rest (`new_index[old]` is the new index; `renumbering` is the same
+    /// map, applied to the per-particle arrays), keeping the topology: each removed
+    /// particle's slot leaves its leaf and the slots after it move down by one, so the
+    /// survivors keep their slot order and with it the order of every neighbour sum. The
+    /// boxes are left as they were: they still bound what they hold (a leaf may be left
+    /// empty, and holds nothing a query could find), and the next refit tightens them.
+    pub fn remove_particles(&mut self, new_index: &[u32], renumbering: &Renumbering) {
+        let slots = self.order.len();
+        // removed_before[k]: removed particles in the slots below k.
+        let mut removed_before = Vec::with_capacity(slots + 1);
+        let mut kept = Vec::with_capacity(slots);
+        let mut count = 0u32;
+        for &p in &self.order {
+            removed_before.push(count);
+            let keep = new_index[p as usize] != u32::MAX;
+            kept.push(keep);
+            count += u32::from(!keep);
+        }
+        removed_before.push(count);
+        for node in &mut self.nodes {
+            node.start -= removed_before[node.start as usize];
+            node.end -= removed_before[node.end as usize];
+        }
+        // The slot arrays lose the removed slots (their padding beyond `slots` stays).
+        let retain_slots = |values: &mut Vec<f64>| {
+            let mut k = 0;
+            values.retain(|_| {
+                k += 1;
+                k > slots || kept[k - 1]
+            });
+        };
+        for axis in &mut self.sorted_axes {
+            retain_slots(axis);
+        }
+        retain_slots(&mut self.sorted_h);
+        retain_slots(&mut self.sorted_reach_sq);
+        self.order.retain_mut(|p| {
+            *p = new_index[*p as usize];
+            *p != u32::MAX
+        });
+        renumbering.apply(&mut self.leaf_of);
+        renumbering.apply(&mut self.slot_of);
+        for slot in &mut self.slot_of {
+            *slot -= removed_before[*slot as usize];
+        }
     }
 
     /// The tree's topology: the particle order and, per node, (start, end, left, right).

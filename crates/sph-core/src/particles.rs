@@ -113,26 +113,74 @@ impl<const D: usize> Particles<D> {
     }
 
     /// Renumbers the particles: the new particle k is the old particle `indices[k]`;
-    /// particles not listed are dropped. Accretion keeps the survivors in their order;
-    /// the spatial renumbering passes a permutation.
+    /// particles not listed are dropped (the spatial renumbering passes a permutation).
     pub fn reindex(&mut self, indices: &[usize]) {
-        reindex_by(&mut self.id, indices);
-        reindex_by(&mut self.position, indices);
-        reindex_by(&mut self.velocity, indices);
-        reindex_by(&mut self.mass, indices);
-        reindex_by(&mut self.smoothing_length, indices);
-        reindex_by(&mut self.density, indices);
-        reindex_by(&mut self.omega, indices);
-        reindex_by(&mut self.pressure, indices);
-        reindex_by(&mut self.sound_speed, indices);
-        reindex_by(&mut self.acceleration, indices);
-        reindex_by(&mut self.av_heating, indices);
-        reindex_by(&mut self.velocity_gradient, indices);
-        reindex_by(&mut self.velocity_gradient_exact, indices);
-        reindex_by(&mut self.acceleration_gradient_exact, indices);
-        reindex_by(&mut self.signal_speed, indices);
-        reindex_by(&mut self.av_multiplier, indices);
-        reindex_by(&mut self.neighbour_count, indices);
+        self.renumber(&Renumbering::Gather(indices));
+    }
+
+    /// Applies `renumbering` to every per-particle array.
+    pub fn renumber(&mut self, renumbering: &Renumbering) {
+        let r = renumbering;
+        r.apply(&mut self.id);
+        r.apply(&mut self.position);
+        r.apply(&mut self.velocity);
+        r.apply(&mut self.mass);
+        r.apply(&mut self.smoothing_length);
+        r.apply(&mut self.density);
+        r.apply(&mut self.omega);
+        r.apply(&mut self.pressure);
+        r.apply(&mut self.sound_speed);
+        r.apply(&mut self.acceleration);
+        r.apply(&mut self.av_heating);
+        r.apply(&mut self.velocity_gradient);
+        r.apply(&mut self.velocity_gradient_exact);
+        r.apply(&mut self.acceleration_gradient_exact);
+        r.apply(&mut self.signal_speed);
+        r.apply(&mut self.av_multiplier);
+        r.apply(&mut self.neighbour_count);
+    }
+}
+
+/// A renumbering of the particles, applied alike to every per-particle array.
+#[derive(Debug, Clone, Copy)]
+pub enum Renumbering<'a> {
+    /// The new particle k is the old particle `indices[k]` (those not listed are dropped):
+    /// every array is copied anew.
+    Gather(&'a [usize]),
+    /// Removal of a few particles in place: each `(hole, source)` moves the particle at
+    /// `source` (at or beyond `len`) into the slot `hole` (below `len`) of a removed one,
+    /// then the arrays are cut to `len`. Costs O(removed), not O(N).
+    FillHoles {
+        moves: &'a [(usize, usize)],
+        len: usize,
+    },
+}
+
+impl Renumbering<'_> {
+    /// Renumbers one per-particle array.
+    pub fn apply<T: Clone>(&self, values: &mut Vec<T>) {
+        match *self {
+            Renumbering::Gather(indices) => reindex_by(values, indices),
+            Renumbering::FillHoles { moves, len } => {
+                for &(hole, source) in moves {
+                    values.swap(hole, source);
+                }
+                values.truncate(len);
+            }
+        }
+    }
+
+    /// As a list: the new particle k is the old particle `indices()[k]`.
+    pub fn indices(&self, old_len: usize) -> Vec<usize> {
+        match *self {
+            Renumbering::Gather(indices) => indices.to_vec(),
+            Renumbering::FillHoles { moves, len } => {
+                let mut indices: Vec<usize> = (0..old_len).collect();
+                self.apply(&mut indices);
+                debug_assert!(moves.iter().all(|&(h, s)| h < len && s >= len));
+                indices
+            }
+        }
     }
 }
 

@@ -202,9 +202,9 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     );
 }
 
-/// A file of version 2 (before the code digest and timings were recorded) is still resumed,
-/// on the parameters alone, and continues bit-identically: the same checkpoint with the
-/// version set to 2 and those fields taken out.
+/// A file of version 2 (before the code digest, timings and time-step criterion counts were
+/// recorded) is still resumed, on the parameters alone, and continues bit-identically: the
+/// same checkpoint with the version set to 2 and those fields taken out.
 #[test]
 fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     let (p, cfg, masses) = disc();
@@ -216,19 +216,19 @@ fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     let path = dir.join("run.ckpt");
     sim.write_checkpoint(&path, &key("disc", 7)).unwrap();
     let mut bytes = std::fs::read(&path).unwrap();
-    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 3);
+    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 4);
     bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
     let at = 8 + 4 + 4 + 8 + 8 + "disc".len();
     assert_eq!(u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()), 7);
     bytes.drain(at..at + 8);
-    // And the timings (a length and 7 phase times, the untimed updates) that follow the
-    // clock (8), refits (4) and counters (3 × 8 + 8).
+    // And the timings (a length and 7 phase times, the untimed updates) and the 5
+    // criterion counts that follow the clock (8), refits (4) and counters (3 × 8 + 8).
     let timings = at + 8 + 4 + 24 + 8;
     assert_eq!(
         u64::from_le_bytes(bytes[timings..timings + 8].try_into().unwrap()),
         7
     );
-    bytes.drain(timings..timings + 8 + 7 * 8 + 8);
+    bytes.drain(timings..timings + 8 + 7 * 8 + 8 + 5 * 8);
     std::fs::write(&path, &bytes).unwrap();
     let resumed = Simulation::resume(
         &path,

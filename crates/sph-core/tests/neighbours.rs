@@ -199,3 +199,64 @@ fn reaching_sets_from_gathers_equal_the_reaching_query_2d() {
 fn reaching_sets_from_gathers_equal_the_reaching_query_3d() {
     reaching_sets_from_gathers::<3>(2000, 22);
 }
+
+/// Particles taken out of a tree (`Tree::remove_particles`, as accretion does) leave a tree
+/// whose queries are exact for the survivors, in their old slot order: `check` against a
+/// test of every survivor, with the removed slots' boxes left as they were, and again
+/// after a refit. A third of the particles go, some of them whole leaves, with the
+/// survivors beyond the new count moved into the holes (the engine's renumbering).
+fn removal_keeps_queries_exact<const D: usize>(n: usize, seed: u64) {
+    use sph_core::particles::Renumbering;
+    let mut rng = common::Rng(seed);
+    let mut x = common::random_box::<D>(n, 1.0, seed);
+    let mut h: Vec<f64> = (0..n).map(|_| 0.02 * 10f64.powf(rng.uniform())).collect();
+    let mut tree = Tree::build(&x, &h);
+    // Every particle of the leaves among the first 40 nodes (whole leaves), then a random
+    // third of the rest.
+    let leaf_cut = tree.leaf_of(tree.order()[0] as usize) + 40;
+    let removed: Vec<bool> = (0..n)
+        .map(|i| tree.leaf_of(i) < leaf_cut || rng.uniform() < 0.3)
+        .collect();
+    let len = removed.iter().filter(|&&r| !r).count();
+    let holes = (0..len).filter(|&k| removed[k]);
+    let sources = (len..n).filter(|&k| !removed[k]);
+    let moves: Vec<(usize, usize)> = holes.zip(sources).collect();
+    let mut new_index: Vec<u32> = (0..n as u32).collect();
+    for (k, &gone) in removed.iter().enumerate() {
+        if gone {
+            new_index[k] = u32::MAX;
+        }
+    }
+    for &(hole, source) in &moves {
+        new_index[source] = hole as u32;
+    }
+    let expected_order: Vec<u32> = tree
+        .order()
+        .iter()
+        .map(|&p| new_index[p as usize])
+        .filter(|&p| p != u32::MAX)
+        .collect();
+    let renumbering = Renumbering::FillHoles { moves: &moves, len };
+    renumbering.apply(&mut x);
+    renumbering.apply(&mut h);
+    tree.remove_particles(&new_index, &renumbering);
+    assert_eq!(
+        tree.order(),
+        expected_order.as_slice(),
+        "survivors' slot order"
+    );
+    assert!(len < n * 3 / 4, "{len} of {n} survive");
+    assert!(check(&tree, &x, &h) > len, "queries found too little");
+    tree.refit(&x, &h);
+    assert!(check(&tree, &x, &h) > len, "queries found too little");
+}
+
+#[test]
+fn removing_particles_keeps_the_queries_exact_2d() {
+    removal_keeps_queries_exact::<2>(3000, 21);
+}
+
+#[test]
+fn removing_particles_keeps_the_queries_exact_3d() {
+    removal_keeps_queries_exact::<3>(3000, 22);
+}
