@@ -19,7 +19,7 @@
 
 use crate::Vector;
 use crate::boundary::Domain;
-use crate::density::{self, DensityParams};
+use crate::density::{self, DensityParams, DensityState};
 use crate::eos::SoundSpeed;
 use crate::error::{SphError, check_range};
 use crate::forces::{self, Viscosity};
@@ -349,6 +349,15 @@ pub(crate) fn domain_of<const D: usize>(config: &SimulationConfig) -> Result<Dom
         Vector::<D>::from_column_slice(upper),
     )
 }
+
+/// Lists are handed to the threads in runs of this many, and the next but one is prefetched
+/// while one is worked on: each list is its own allocation (laid out in particle order by
+/// `Simulation::reindex_particles`, but moved when it outgrows its room).
+const LISTS_PER_TASK: usize = 256;
+
+/// What the density phase hands the neighbour-list phase: each active particle's gather
+/// (in its own list buffer), its density solve, and the active particles' leaf groups.
+type Gathers = (Vec<Vec<u32>>, Vec<DensityState>, LeafGroups);
 
 /// Active particles grouped by the tree leaf that holds them, so that one walk of the tree
 /// serves every member of a group (the members are neighbours in space).
@@ -1174,7 +1183,15 @@ impl<const D: usize> Simulation<D> {
         result
     }
 
-    /// [`Self::compute`] with the velocities of every particle given.
+    /// [`Self::compute`] with the velocities of every particle given: the step's pipeline
+    /// for the active particles, each phase timed.
+    /// 1. [`Self::update_tree`]: rebuild or refit the tree to the drifted positions;
+    /// 2. [`Self::solve_densities`]: h and ρ (grad-h Newton-Raphson), each particle's gather;
+    /// 3. [`Self::symmetric_lists`]: the gathers sifted into symmetric neighbour lists;
+    /// 4. [`Self::store_gradients`]: the velocity-gradient estimates the switch reads;
+    /// 5. [`Self::apply_switch`]: the AV multipliers;
+    /// 6. [`Self::forces_and_steps`]: accelerations, AV heating, signal speeds and the
+    ///    desired steps, with the finiteness check.
     fn compute_with(
         &mut self,
         active: &[u32],
@@ -1188,20 +1205,37 @@ impl<const D: usize> Simulation<D> {
                 || self.config.av_only_where_converging,
             exact: all_gradients || self.switch.needs_exact_gradients(),
         };
-        let cfg = self.config.clone();
-        let domain = self.domain;
-        let n = self.particles.len();
+        let mut phases = self.stats.phase_seconds;
         let mut clock = std::time::Instant::now();
         let mut lap = |slot: &mut f64| {
             let now = std::time::Instant::now();
             *slot += (now - clock).as_secs_f64();
             clock = now;
         };
-        let mut phases = self.stats.phase_seconds;
-        // The tree is rebuilt at synchronisation points and at least every 16 substeps; in
-        // between it is refitted to the drifted positions (see `Tree::refit`). (Rebuilding
-        // also whenever an eighth or more of the particles were active cost 4 % of the 2D
-        // bench and 5 % of the 3D one, and made no query measurably faster.)
+        self.update_tree();
+        lap(&mut phases.tree);
+        let (mut lists, states, groups) = self.solve_densities(active, dt)?;
+        lap(&mut phases.density);
+        self.symmetric_lists(active, &states, &groups, &mut lists)?;
+        lap(&mut phases.neighbour_lists);
+        self.store_gradients(active, lists, velocity, wanted);
+        lap(&mut phases.gradients);
+        self.apply_switch(active, dt, velocity);
+        lap(&mut phases.switch);
+        let new_dt = self.forces_and_steps(active, dt, velocity)?;
+        lap(&mut phases.forces);
+        self.stats.phase_seconds = phases;
+        self.stats.substeps += 1;
+        self.stats.particle_updates += active.len() as u64;
+        Ok(new_dt)
+    }
+
+    /// Rebuilds the tree at synchronisation points and at least every 16 substeps; in
+    /// between refits it to the drifted positions (see `Tree::refit`). (Rebuilding also
+    /// whenever an eighth or more of the particles were active cost 4 % of the 2D bench and
+    /// 5 % of the 3D one, and made no query measurably faster.) The reach boxes follow the
+    /// new h after the density solve (`refresh_h_max`).
+    fn update_tree(&mut self) {
         let rebuild = self.tree.is_empty()
             || self.tick.is_multiple_of(self.step_ticks(0))
             || self.refits_since_build >= 16;
@@ -1209,23 +1243,28 @@ impl<const D: usize> Simulation<D> {
             self.tree = Tree::build(&self.particles.position, &self.particles.smoothing_length);
             self.refits_since_build = 0;
         } else {
-            // Boxes only: h_max and the reach boxes follow the new h (refresh_h_max below).
             self.tree.refit_positions(&self.particles.position);
             self.refits_since_build += 1;
         }
-        lap(&mut phases.tree);
+    }
 
-        // 1. Smoothing lengths and densities.
+    /// Smoothing lengths and densities of the active particles (`density::solve`), written
+    /// to the particles with their sound speed, pressure, h's rate and pair factors. Returns
+    /// each active particle's gather (the candidates inside its search radius, in tree
+    /// order, in its own reused list buffer), its solve's state, and the leaf groups.
+    fn solve_densities(
+        &mut self,
+        active: &[u32],
+        dt: &[f64],
+    ) -> Result<Gathers, SphError> {
+        let cfg = &self.config;
+        let domain = self.domain;
         let params = DensityParams {
             kernel: cfg.kernel,
             eta: eta_for_neighbours(cfg.neighbours, D),
             tolerance: cfg.h_tolerance,
             max_iterations: 100,
         };
-        // Lists are handed to the threads in runs of this many, and the next but one is
-        // prefetched while one is worked on: each list is its own allocation (laid out in
-        // particle order by `reindex_particles`, but moved when it outgrows its room).
-        const LISTS_PER_TASK: usize = 256;
         // Each active particle's neighbour list is taken out and reused as a buffer (first
         // for the density gather's candidates, then for the symmetric list), so that a
         // substep allocates nothing per particle once the lists have grown.
@@ -1315,29 +1354,40 @@ impl<const D: usize> Simulation<D> {
         }
         if self.tick == 0 {
             // Sound speeds of all particles are needed before the first force loop.
-            for i in 0..n {
+            for i in 0..self.particles.len() {
                 let c = cfg.sound_speed.at(&self.particles.position[i]);
                 self.particles.sound_speed[i] = c;
                 self.pair_factors[i].sound_speed = c;
             }
         }
         self.tree.refresh_h_max(&self.particles.smoothing_length);
-        lap(&mut phases.density);
+        Ok((lists, states, groups))
+    }
 
-        // 2. Symmetric neighbour lists and velocity gradients.
+    /// Turns each active particle's gather (`lists[k]`, from [`Self::solve_densities`]) into
+    /// its symmetric neighbour list, every j with |r_ij| < 2 max(h_i, h_j), in tree order.
+    ///
+    /// The density gather already holds every j closer than its search radius R; the pairs
+    /// it misses are those beyond R that reach i with their own, larger h_j. (The distances
+    /// are those the density solve computed, recomputed from the same positions rather than
+    /// stored.) When every particle is active in open space, every gather was just made, and
+    /// those pairs are read off the other particles' gathers as they are sifted instead of
+    /// found by a second walk of the tree (the same particles in the same order; see
+    /// `neighbours::sift_gather`): in the 2D bench's global steps, the lists phase −15 %.
+    fn symmetric_lists(
+        &self,
+        active: &[u32],
+        states: &[DensityState],
+        groups: &LeafGroups,
+        lists: &mut [Vec<u32>],
+    ) -> Result<(), SphError> {
         let p = &self.particles;
         let tree = &self.tree;
-        // The density gather already holds every j closer than its search radius R; the
-        // pairs it misses are those beyond R that reach i with their own, larger h_j. (The
-        // distances are those the density solve computed, recomputed from the same
-        // positions rather than stored.) When every particle is active in open space, every
-        // gather was just made, and those pairs are read off the other particles' gathers as
-        // they are sifted instead of found by a second walk of the tree (the same particles
-        // in the same order; see `neighbours::sift_gather`): in the 2D bench's global steps,
-        // the lists phase −15 % (full bench; −20 % in the quick one).
+        let domain = self.domain;
+        let n = p.len();
         if active.len() == n && domain.period.is_none() {
             let mut radius = vec![0.0; n];
-            for (&i, s) in active.iter().zip(&states) {
+            for (&i, s) in active.iter().zip(states) {
                 radius[i as usize] = s.search_radius;
             }
             let pairs: Vec<Vec<(u32, u32)>> = active
@@ -1361,61 +1411,62 @@ impl<const D: usize> Simulation<D> {
                 })
                 .collect();
             // (Every particle is active, in order: list k is particle k's.)
-            neighbours::append_reaching(tree, &pairs, &mut lists, LISTS_PER_TASK);
-        } else {
-            let reaching_leaves = groups.find_leaves(|members, leaves| {
-                let (lo, hi) =
-                    bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
-                let radius = members
-                    .iter()
-                    .map(|&k| states[k].search_radius)
-                    .fold(f64::INFINITY, f64::min);
-                tree.leaves_reaching(&lo, &hi, radius, leaves);
-                radius
-            });
-            active
-                .par_iter()
-                .enumerate()
-                .zip(lists.par_iter_mut())
-                .try_for_each(|((k, &i), list)| {
-                    let i = i as usize;
-                    neighbours::sift_gather(
-                        &domain,
-                        &p.position,
-                        &p.smoothing_length,
-                        i,
-                        list,
-                        None,
-                    );
-                    let xi = p.position[i];
-                    let radius = states[k].search_radius;
-                    match groups.of(k) {
-                        Some(g) => {
-                            tree.reaching_beyond_among(reaching_leaves.of(g), &xi, radius, list);
-                            Ok(())
-                        }
-                        None => domain.for_images(&xi, 2.0 * tree.h_max(), |image| {
-                            tree.reaching_beyond(image, radius, list)
-                        }),
-                    }
-                })?;
+            neighbours::append_reaching(tree, &pairs, lists, LISTS_PER_TASK);
+            return Ok(());
         }
-        lap(&mut phases.neighbour_lists);
+        let reaching_leaves = groups.find_leaves(|members, leaves| {
+            let (lo, hi) = bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
+            let radius = members
+                .iter()
+                .map(|&k| states[k].search_radius)
+                .fold(f64::INFINITY, f64::min);
+            tree.leaves_reaching(&lo, &hi, radius, leaves);
+            radius
+        });
+        active
+            .par_iter()
+            .enumerate()
+            .zip(lists.par_iter_mut())
+            .try_for_each(|((k, &i), list)| {
+                let i = i as usize;
+                neighbours::sift_gather(&domain, &p.position, &p.smoothing_length, i, list, None);
+                let xi = p.position[i];
+                let radius = states[k].search_radius;
+                match groups.of(k) {
+                    Some(g) => {
+                        tree.reaching_beyond_among(reaching_leaves.of(g), &xi, radius, list);
+                        Ok(())
+                    }
+                    None => domain.for_images(&xi, 2.0 * tree.h_max(), |image| {
+                        tree.reaching_beyond(image, radius, list)
+                    }),
+                }
+            })
+    }
+
+    /// Puts the active particles' symmetric lists back in place and stores their velocity
+    /// gradients: each estimate only if `wanted` (zeros otherwise, written in place rather
+    /// than through an array of them: allocating and zeroing it was half of this phase in
+    /// the 2D bench).
+    fn store_gradients(
+        &mut self,
+        active: &[u32],
+        lists: Vec<Vec<u32>>,
+        velocity: &[Vector<D>],
+        wanted: gradients::Wanted,
+    ) {
+        let (kernel, domain) = (self.config.kernel, self.domain);
         let view = NeighbourView {
-            particles: p,
+            particles: &self.particles,
             velocity,
             factors: &self.pair_factors,
         };
-        // (A step that reads no estimate writes zeros in place rather than through an
-        // array of them: allocating and zeroing it was half of this phase in the 2D bench.)
         let grads: Vec<_> = if wanted.any() {
             active
                 .par_iter()
                 .zip(lists.par_iter())
                 .map(|(&i, list)| {
-                    gradients::velocity_gradients(
-                        cfg.kernel, &domain, &view, i as usize, list, wanted,
-                    )
+                    gradients::velocity_gradients(kernel, &domain, &view, i as usize, list, wanted)
                 })
                 .collect()
         } else {
@@ -1430,9 +1481,11 @@ impl<const D: usize> Simulation<D> {
             self.particles.velocity_gradient_exact[i] = g.exact;
             self.particles.acceleration_gradient_exact[i] = g.acceleration_exact;
         }
-        lap(&mut phases.gradients);
+    }
 
-        // 3. The switch.
+    /// The switch's AV multiplier f_i for each active particle (zero where
+    /// `av_only_where_converging` and the kernel ∇·v > 0).
+    fn apply_switch(&mut self, active: &[u32], dt: &[f64], velocity: &[Vector<D>]) {
         let ctx = SwitchContext {
             particles: &self.particles,
             velocity,
@@ -1441,10 +1494,10 @@ impl<const D: usize> Simulation<D> {
             domain: self.domain,
         };
         let multipliers = self.switch.update(&ctx, active, dt);
+        let gate = self.config.av_only_where_converging;
         for (&i, f) in active.iter().zip(multipliers) {
             let i = i as usize;
-            let gated = cfg.av_only_where_converging
-                && divergence(&self.particles.velocity_gradient[i]) > 0.0;
+            let gated = gate && divergence(&self.particles.velocity_gradient[i]) > 0.0;
             let f = if gated { 0.0 } else { f };
             // Written only where it changed (compared bit for bit): a switch that leaves
             // most multipliers as they were (`none` leaves every one at 1) then touches
@@ -1454,9 +1507,19 @@ impl<const D: usize> Simulation<D> {
                 self.pair_factors[i].av_multiplier = f;
             }
         }
-        lap(&mut phases.switch);
+    }
 
-        // 4. Forces.
+    /// Hydrodynamic plus point-mass accelerations of the active particles, their AV heating
+    /// and signal speeds, and their desired steps ([`desired_step`], counted by criterion);
+    /// the run aborts, naming the particle and the step, if any state is not finite.
+    fn forces_and_steps(
+        &mut self,
+        active: &[u32],
+        dt: &[f64],
+        velocity: &[Vector<D>],
+    ) -> Result<Vec<f64>, SphError> {
+        let cfg = &self.config;
+        let domain = self.domain;
         let visc = Viscosity {
             alpha: cfg.alpha,
             beta: cfg.beta,
@@ -1491,7 +1554,7 @@ impl<const D: usize> Simulation<D> {
                     omega2 += m.omega_squared(&x, at);
                 }
                 let (dt, criterion) = desired_step(
-                    &cfg,
+                    cfg,
                     p.smoothing_length[i],
                     &f.acceleration,
                     f.signal_speed,
@@ -1529,16 +1592,11 @@ impl<const D: usize> Simulation<D> {
                     quantity,
                     particle: i,
                     step,
-                    time: self.tick as f64 * self.config.dt_max
-                        / (1u64 << self.config.max_levels) as f64,
+                    time: self.time(),
                 });
             }
             new_dt.push(dt_i);
         }
-        lap(&mut phases.forces);
-        self.stats.phase_seconds = phases;
-        self.stats.substeps += 1;
-        self.stats.particle_updates += active.len() as u64;
         self.stats.interactions += interactions;
         self.stats.av_dissipated += heating;
         Ok(new_dt)
