@@ -40,7 +40,7 @@ fn report<const D: usize>(
         .sum::<f64>()
         / n as f64;
     println!(
-        "{name}: N = {n}, D = {D}, neighbours ≈ {mean_neigh:.1}, threads = {}, substeps = {}, wall = {wall:.2} s",
+        "{name}: N = {n}, D = {D}, neighbours ≈ {mean_neigh:.1}, threads = {}, substeps = {}, particle updates = {updates:.0}, wall = {wall:.2} s",
         rayon::current_num_threads(),
         after.substeps - before.substeps
     );
@@ -150,19 +150,38 @@ fn ring_2d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
     )
 }
 
-fn disc_3d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
-    // Σ ∝ R^-1 from 5 to 15 au, H/R = 0.05 at 10 au, c ∝ R^-1/2 (H/R ∝ R^{1/2}·... flared),
-    // ρ Gaussian in z with scale height H = c/Ω.
+/// A 3D disc about a one-solar-mass star from 5 to 15 au, H/R = 0.05 at 10 au, ρ Gaussian
+/// in z with scale height H = c/Ω, particles on circular orbits; block steps.
+struct Disc3d {
+    name: &'static str,
+    /// Σ ∝ R^-1 times (1 − sqrt(R_in/R)) (Phantom's disc setup's smoothed inner edge), or
+    /// plain R^-1.
+    smoothed_inner_edge: bool,
+    /// c ∝ R^-q.
+    sound_speed_power: f64,
+    /// dt_max as a fraction of the orbit at 10 au; the run lasts 0.2 orbit.
+    dt_max_orbits: f64,
+    /// The time-step criteria: (C_cour, C_acc, orbit fraction).
+    criteria: (f64, f64, f64),
+}
+
+fn disc_3d_run(disc: &Disc3d, quick: bool, compare: bool) -> anyhow::Result<Timing> {
     let n = if quick { 10_000 } else { 80_000 };
+    let (r_in, r_out) = (5.0, 15.0);
     let mut rng = Rng::new(3);
     let c10 = 0.05 * (1.0_f64 / 10.0).sqrt(); // H/R · v_K at 10 au
+    // Mass per dR ∝ Σ R: uniform in R for Σ ∝ 1/R; with the smoothed edge, drawn by
+    // rejection against its largest value, at R_out.
+    let taper = |r: f64| 1.0 - (r_in / r).sqrt();
     let (mut pos, mut vel) = (Vec::with_capacity(n), Vec::with_capacity(n));
     while pos.len() < n {
-        // Σ ∝ 1/R: mass per dR is uniform in R.
-        let r = 5.0 + 10.0 * rng.uniform();
+        let r = r_in + (r_out - r_in) * rng.uniform();
+        if disc.smoothed_inner_edge && rng.uniform() * taper(r_out) > taper(r) {
+            continue;
+        }
         let phi = 2.0 * std::f64::consts::PI * rng.uniform();
         let omega = r.powf(-1.5);
-        let c = c10 * (r / 10.0).powf(-0.5);
+        let c = c10 * (r / 10.0).powf(-disc.sound_speed_power);
         let z = c / omega * rng.normal();
         let v = (1.0 / r).sqrt();
         pos.push(Vector::<3>::new(r * phi.cos(), r * phi.sin(), z));
@@ -172,20 +191,23 @@ fn disc_3d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
     let pos = order.iter().map(|&k| pos[k]).collect();
     let vel = order.iter().map(|&k| vel[k]).collect();
     let p = Particles::new(pos, vel, vec![1e-3 / n as f64; n], 0.3)?;
+    let (courant, acceleration_factor, orbit_fraction) = disc.criteria;
     let cfg = SimulationConfig {
         neighbours: 58.0,
         pressure: true,
         sound_speed: SoundSpeed::PowerLaw {
             sound_speed: c10,
             reference_radius: 10.0,
-            power: 0.5,
+            power: disc.sound_speed_power,
         },
         alpha: 1.0,
         beta: 2.0,
         stepping: TimeStepping::Block,
-        // 0.2 orbit at 10 au = 0.2 · 2π · 10^1.5 code units, in one synchronised block.
-        dt_max: 0.2 * units::kepler_period(10.0, 1.0),
+        dt_max: disc.dt_max_orbits * units::kepler_period(10.0, 1.0),
         max_levels: 16,
+        courant,
+        acceleration_factor,
+        orbit_fraction,
         ..Default::default()
     };
     let mut sim = Simulation::new(
@@ -197,7 +219,51 @@ fn disc_3d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
     if compare {
         compare_trees("3D disc", &sim);
     }
-    report("3D disc, block steps, 0.2 orbit at 10 au", &mut sim, 1)
+    let blocks = (0.2 / disc.dt_max_orbits).round() as usize;
+    report(disc.name, &mut sim, blocks)
+}
+
+/// Our defaults: C_cour = 0.3 on h over max_j [c_i + c_j − 3 min(0, v_ij·r̂_ij)],
+/// C_acc = 0.3, 1/200 of the local orbit.
+const OUR_CRITERIA: (f64, f64, f64) = (0.3, 0.3, 1.0 / 200.0);
+
+fn disc_3d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
+    let disc = Disc3d {
+        name: "3D disc, block steps, 0.2 orbit at 10 au",
+        smoothed_inner_edge: false,
+        sound_speed_power: 0.5,
+        dt_max_orbits: 0.2,
+        criteria: OUR_CRITERIA,
+    };
+    disc_3d_run(&disc, quick, compare)
+}
+
+/// The disc of Phantom's disc setup as `shared/notes/peers.md` ran it (Σ with the smoothed
+/// inner edge, c ∝ R^-1/4, dtmax 0.1 orbit at 10 au), with our time-step criteria.
+fn disc_3d_phantom(quick: bool, _compare: bool) -> anyhow::Result<Timing> {
+    let disc = Disc3d {
+        name: "3D disc as Phantom's setup, our step criteria, 0.2 orbit at 10 au (Phantom: 2 584 040 updates)",
+        smoothed_inner_edge: true,
+        sound_speed_power: 0.25,
+        dt_max_orbits: 0.1,
+        criteria: OUR_CRITERIA,
+    };
+    disc_3d_run(&disc, quick, false)
+}
+
+/// The same disc with Phantom's criteria as far as ours can express them: its Courant step
+/// C_cour h / max(v_sig, c_i) with v_sig ≈ α c_i + β |v_ij·r̂_ij| is 0.3 h/c in a quiet
+/// disc, and ours, on a signal speed near 2c there, takes C_cour = 0.6 to match; its force
+/// criterion C_force = 0.25; no orbit-fraction criterion (1/2 orbit, never the smallest).
+fn disc_3d_phantom_steps(quick: bool, _compare: bool) -> anyhow::Result<Timing> {
+    let disc = Disc3d {
+        name: "3D disc as Phantom's setup, Phantom's step criteria (C_cour 0.6 on our v_sig, C_acc 0.25, no orbit fraction), 0.2 orbit",
+        smoothed_inner_edge: true,
+        sound_speed_power: 0.25,
+        dt_max_orbits: 0.1,
+        criteria: (0.6, 0.25, 0.5),
+    };
+    disc_3d_run(&disc, quick, false)
 }
 
 /// The disc of `experiments/fig5.toml` (its physics and numerics, the B case) at 200 000
@@ -316,6 +382,10 @@ pub enum Case {
     Disc3d,
     /// The Figure 5 planet disc, 2D, block steps with few particles active.
     Planet2d,
+    /// The 3D disc built as Phantom's disc setup, with our time-step criteria.
+    Disc3dPhantom,
+    /// The same with Phantom's time-step criteria.
+    Disc3dPhantomSteps,
 }
 
 /// Runs the chosen cases, each `repeat` times from the same initial state (the tree
@@ -327,10 +397,16 @@ pub fn run(
     repeat: usize,
 ) -> anyhow::Result<()> {
     type CaseRun = fn(bool, bool) -> anyhow::Result<Timing>;
-    let cases: [(Case, &str, CaseRun); 3] = [
+    let cases: [(Case, &str, CaseRun); 5] = [
         (Case::Ring2d, "2D ring", ring_2d),
         (Case::Disc3d, "3D disc", disc_3d),
         (Case::Planet2d, "2D planet disc", planet_2d),
+        (Case::Disc3dPhantom, "3D disc as Phantom's", disc_3d_phantom),
+        (
+            Case::Disc3dPhantomSteps,
+            "3D disc as Phantom's, Phantom's criteria",
+            disc_3d_phantom_steps,
+        ),
     ];
     repro::runner::with_threads(threads, || -> anyhow::Result<()> {
         for (which, name, run_case) in cases {

@@ -1252,11 +1252,7 @@ impl<const D: usize> Simulation<D> {
     /// to the particles with their sound speed, pressure, h's rate and pair factors. Returns
     /// each active particle's gather (the candidates inside its search radius, in tree
     /// order, in its own reused list buffer), its solve's state, and the leaf groups.
-    fn solve_densities(
-        &mut self,
-        active: &[u32],
-        dt: &[f64],
-    ) -> Result<Gathers, SphError> {
+    fn solve_densities(&mut self, active: &[u32], dt: &[f64]) -> Result<Gathers, SphError> {
         let cfg = &self.config;
         let domain = self.domain;
         let params = DensityParams {
