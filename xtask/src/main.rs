@@ -64,7 +64,7 @@ enum Command {
         /// Fewer particles and steps, for a quick check.
         #[arg(long)]
         quick: bool,
-        /// Run one case only (default: both).
+        /// Run one case only (default: every case).
         #[arg(long, value_enum)]
         case: Option<bench::Case>,
         /// Run each case this many times and report the median (this machine's speed

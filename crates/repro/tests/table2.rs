@@ -76,6 +76,18 @@ fn table2_at_ci_scale() {
         );
     }
 
+    // run.toml records, per case, which criterion set each particle step: one criterion
+    // per update, shares adding to 100 %.
+    let record: repro::runner::RunRecord =
+        toml::from_str(&std::fs::read_to_string(out.join("run.toml")).unwrap()).unwrap();
+    assert_eq!(record.case.len(), r.len());
+    for c in &record.case {
+        assert_eq!(c.step_criteria.steps(), c.particle_updates, "{}", c.label);
+        let p = c.step_criteria_percent;
+        let total = p.courant + p.acceleration + p.orbit_fraction + p.dt_max;
+        assert!((total - 100.0).abs() < 1e-9, "{}: {total} %", c.label);
+    }
+
     // Snapshot of our numbers, 4 significant digits (wall times excluded).
     let mut snap = String::from(
         "case,alpha,switch,gate,delta_sigma_pct,trend_pct,variance_growth_pct,nu_eff,mean_f,steps,updates\n",
