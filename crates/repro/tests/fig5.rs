@@ -153,25 +153,35 @@ fn fig5_at_ci_scale() {
     insta::assert_snapshot!("fig5_ci", snap);
 }
 
-/// fig5_reduced.toml is fig5.toml with fewer particles: a parameter changed in one file and
-/// not the other would make the reduced run a different experiment.
+/// fig5_reduced.toml (50 000 particles), fig5_100k.toml and fig5_200k.toml are fig5.toml
+/// with fewer particles: a parameter changed in one file and not another would make a step
+/// of the resolution study a different experiment.
 #[test]
-fn the_reduced_file_differs_from_fig5_only_in_particles_and_name() {
+fn the_reduced_files_differ_from_fig5_only_in_particles_and_name() {
     let read = |name: &str| -> toml::Table {
         let text = std::fs::read_to_string(root().join("experiments").join(name)).unwrap();
         toml::from_str(&text).unwrap()
     };
-    let (mut paper, mut reduced) = (read("fig5.toml"), read("fig5_reduced.toml"));
     let particles = |t: &toml::Table| t["disc"]["particles"].as_integer().unwrap();
-    assert_eq!(particles(&paper), 500_000);
-    assert!(particles(&reduced) < particles(&paper));
-    for t in [&mut paper, &mut reduced] {
+    let strip = |mut t: toml::Table| {
         t["disc"].as_table_mut().unwrap().remove("particles");
         let e = t["experiment"].as_table_mut().unwrap();
         e.remove("name");
         e.remove("description");
+        t
+    };
+    let paper = read("fig5.toml");
+    assert_eq!(particles(&paper), 500_000);
+    let paper = strip(paper);
+    for (file, n) in [
+        ("fig5_reduced.toml", 50_000),
+        ("fig5_100k.toml", 100_000),
+        ("fig5_200k.toml", 200_000),
+    ] {
+        let reduced = read(file);
+        assert_eq!(particles(&reduced), n, "{file}");
+        assert_eq!(paper, strip(reduced), "{file}");
     }
-    assert_eq!(paper, reduced);
 }
 
 /// `--case` picks which cases run, not what the experiment is: a case's checkpoint written
