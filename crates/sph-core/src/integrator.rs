@@ -976,24 +976,11 @@ impl<const D: usize> Simulation<D> {
     /// (accretion in the planet-disc bench removed a particle in every other substep).
     /// Returns each old particle's new index (`u32::MAX` if removed).
     fn remove_particles(&mut self, removed: &[usize], active: &[u32]) -> Vec<u32> {
-        let n = self.particles.len();
-        let mut is_removed = vec![false; n];
+        let mut is_removed = vec![false; self.particles.len()];
         for &r in removed {
             is_removed[r] = true;
         }
-        let len = n - removed.len();
-        let holes = (0..len).filter(|&k| is_removed[k]);
-        let sources = (len..n).filter(|&k| !is_removed[k]);
-        let moves: Vec<(usize, usize)> = holes.zip(sources).collect();
-        let mut new_index: Vec<u32> = (0..n as u32).collect();
-        for (k, &gone) in is_removed.iter().enumerate() {
-            if gone {
-                new_index[k] = u32::MAX;
-            }
-        }
-        for &(hole, source) in &moves {
-            new_index[source] = hole as u32;
-        }
+        let (moves, len, new_index) = particles::removal_moves(&is_removed);
         let renumbering = Renumbering::FillHoles { moves: &moves, len };
         self.renumber_arrays(&renumbering);
         renumbering.apply(&mut self.neighbours);

@@ -184,6 +184,25 @@ impl Renumbering<'_> {
     }
 }
 
+/// The removal of the particles flagged in `removed`, in place: the survivors at or beyond
+/// the new count fill the removed ones' places below it, in order. Returns the moves
+/// (hole, source) and the new count for [`Renumbering::FillHoles`], and each old particle's
+/// new index (`u32::MAX` if removed).
+pub fn removal_moves(removed: &[bool]) -> (Vec<(usize, usize)>, usize, Vec<u32>) {
+    let n = removed.len();
+    let len = n - removed.iter().filter(|&&gone| gone).count();
+    let holes = (0..len).filter(|&k| removed[k]);
+    let sources = (len..n).filter(|&k| !removed[k]);
+    let moves: Vec<(usize, usize)> = holes.zip(sources).collect();
+    let mut new_index: Vec<u32> = (0..n as u32)
+        .map(|k| if removed[k as usize] { u32::MAX } else { k })
+        .collect();
+    for &(hole, source) in &moves {
+        new_index[source] = hole as u32;
+    }
+    (moves, len, new_index)
+}
+
 /// The same renumbering for one per-particle array: the new `values[k]` is the old
 /// `values[indices[k]]` (see [`Particles::reindex`]).
 pub fn reindex_by<T: Clone>(values: &mut Vec<T>, indices: &[usize]) {

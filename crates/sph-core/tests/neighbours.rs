@@ -206,7 +206,7 @@ fn reaching_sets_from_gathers_equal_the_reaching_query_3d() {
 /// after a refit. A third of the particles go, some of them whole leaves, with the
 /// survivors beyond the new count moved into the holes (the engine's renumbering).
 fn removal_keeps_queries_exact<const D: usize>(n: usize, seed: u64) {
-    use sph_core::particles::Renumbering;
+    use sph_core::particles::{Renumbering, removal_moves};
     let mut rng = common::Rng(seed);
     let mut x = common::random_box::<D>(n, 1.0, seed);
     let mut h: Vec<f64> = (0..n).map(|_| 0.02 * 10f64.powf(rng.uniform())).collect();
@@ -217,18 +217,11 @@ fn removal_keeps_queries_exact<const D: usize>(n: usize, seed: u64) {
     let removed: Vec<bool> = (0..n)
         .map(|i| tree.leaf_of(i) < leaf_cut || rng.uniform() < 0.3)
         .collect();
-    let len = removed.iter().filter(|&&r| !r).count();
-    let holes = (0..len).filter(|&k| removed[k]);
-    let sources = (len..n).filter(|&k| !removed[k]);
-    let moves: Vec<(usize, usize)> = holes.zip(sources).collect();
-    let mut new_index: Vec<u32> = (0..n as u32).collect();
-    for (k, &gone) in removed.iter().enumerate() {
-        if gone {
-            new_index[k] = u32::MAX;
-        }
-    }
-    for &(hole, source) in &moves {
-        new_index[source] = hole as u32;
+    let (moves, len, new_index) = removal_moves(&removed);
+    // Every survivor keeps its number or moves from the end into a hole.
+    for (k, &to) in new_index.iter().enumerate() {
+        assert_eq!(to == u32::MAX, removed[k]);
+        assert!(to == u32::MAX || to as usize == k || (k >= len && (to as usize) < len));
     }
     let expected_order: Vec<u32> = tree
         .order()
