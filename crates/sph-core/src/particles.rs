@@ -170,15 +170,16 @@ impl Renumbering<'_> {
         }
     }
 
-    /// As a list: the new particle k is the old particle `indices()[k]`.
-    pub fn indices(&self, old_len: usize) -> Vec<usize> {
+    /// As a list: the new particle k is the old particle `indices()[k]` (a permutation's
+    /// own list, not a copy).
+    pub fn indices(&self, old_len: usize) -> std::borrow::Cow<'_, [usize]> {
         match *self {
-            Renumbering::Gather(indices) => indices.to_vec(),
+            Renumbering::Gather(indices) => std::borrow::Cow::Borrowed(indices),
             Renumbering::FillHoles { moves, len } => {
                 let mut indices: Vec<usize> = (0..old_len).collect();
                 self.apply(&mut indices);
                 debug_assert!(moves.iter().all(|&(h, s)| h < len && s >= len));
-                indices
+                std::borrow::Cow::Owned(indices)
             }
         }
     }
