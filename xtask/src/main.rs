@@ -1,6 +1,8 @@
 //! `cargo xtask`: the project's command line.
 //!
 //! - `cargo xtask list`: every experiment file with its one-line description;
+//! - `cargo xtask check [NAME|FILE]...`: parse and validate experiment files (all when none
+//!   is named) without running them;
 //! - `cargo xtask repro NAME...|all [--scale ci|paper] [--threads N] [--seed S] [--out DIR]
 //!   [--case LABEL]... [--resume [--merge DIR]...]`;
 //! - `cargo xtask bench [--threads N] [--repeat N]`: engine throughput.
@@ -27,6 +29,13 @@ struct Cli {
 enum Command {
     /// List the experiment files.
     List,
+    /// Parse and validate experiment files without running them (every file in experiments/
+    /// when none is named); exits non-zero naming the file, the key, the value and the
+    /// allowed range.
+    Check {
+        /// Experiment names (file stems in experiments/) or paths to .toml files.
+        names: Vec<String>,
+    },
     /// Run an experiment (or `all`) and write its tables and figures.
     Repro {
         /// Experiment names (file stems in experiments/), paths to .toml files, or `all`. Several names run in
@@ -36,9 +45,9 @@ enum Command {
         /// `paper` (default) or `ci`.
         #[arg(long, default_value = "paper")]
         scale: Scale,
-        /// Worker threads (default: all cores).
-        #[arg(long)]
-        threads: Option<usize>,
+        /// Worker threads (default: all cores), 1 to 1024.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=repro::validate::MAX_THREADS as i64))]
+        threads: Option<u32>,
         /// Replace the experiment file's seed.
         #[arg(long)]
         seed: Option<u64>,
@@ -59,8 +68,9 @@ enum Command {
     },
     /// Measure particle updates and neighbour interactions per second.
     Bench {
-        #[arg(long)]
-        threads: Option<usize>,
+        /// Worker threads (default: all cores), 1 to 1024.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=repro::validate::MAX_THREADS as i64))]
+        threads: Option<u32>,
         /// Fewer particles and steps, for a quick check.
         #[arg(long)]
         quick: bool,
@@ -92,8 +102,36 @@ fn experiment_files(root: &Path) -> anyhow::Result<Vec<PathBuf>> {
     Ok(files)
 }
 
+/// The experiment files that names (stems in experiments/, paths to .toml files, or `all`)
+/// stand for.
+fn resolve(root: &Path, names: &[String]) -> anyhow::Result<Vec<PathBuf>> {
+    if names.iter().any(|n| n == "all") {
+        return experiment_files(root);
+    }
+    let mut files = Vec::new();
+    for name in names {
+        // A path to a .toml file runs that file (your own experiment).
+        let file = if name.ends_with(".toml") {
+            PathBuf::from(name)
+        } else {
+            root.join("experiments").join(format!("{name}.toml"))
+        };
+        if !file.exists() {
+            let known: Vec<String> = experiment_files(root)?
+                .iter()
+                .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
+                .collect();
+            bail!("no experiment `{name}`: known are {}", known.join(", "));
+        }
+        files.push(file);
+    }
+    Ok(files)
+}
+
 fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
     let meta = repro::config::read_meta(file)?;
+    // A run is not lost at its end to an output folder it cannot write.
+    repro::validate::writable_dir(&opts.output_dir(root, &meta.name))?;
     let md = match meta.kind.as_str() {
         "ring_spreading" => repro::report::repro_ring(file, root, opts)?.markdown,
         "switch_values" => repro::switch_values::repro(file, root, opts)?.0,
@@ -111,7 +149,24 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn main() -> anyhow::Result<()> {
+/// Errors print as one message (with its causes), never with a backtrace: they are about
+/// the input or the machine, not bugs. A panic is a bug and keeps Rust's report. Ctrl-C's
+/// stop exits with 130, the shell's code for an interrupt.
+fn main() -> std::process::ExitCode {
+    match run() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            if e.downcast_ref::<repro::runner::Stopped>().is_some() {
+                std::process::ExitCode::from(130)
+            } else {
+                std::process::ExitCode::FAILURE
+            }
+        }
+    }
+}
+
+fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     let root = root();
     match cli.command {
@@ -119,6 +174,23 @@ fn main() -> anyhow::Result<()> {
             for f in experiment_files(&root)? {
                 let m = repro::config::read_meta(&f)?;
                 println!("{:<10} {:<16} {}", m.name, m.kind, m.description);
+            }
+        }
+        Command::Check { names } => {
+            let files = if names.is_empty() {
+                experiment_files(&root)?
+            } else {
+                resolve(&root, &names)?
+            };
+            for f in &files {
+                let c = repro::validate::check_file(f)?;
+                let cases = c.cases.map(|n| format!("{n} case(s)")).unwrap_or_default();
+                println!(
+                    "ok  {:<40} {:<12} {:<16} {cases}",
+                    f.display(),
+                    c.name,
+                    c.kind
+                );
             }
         }
         Command::Repro {
@@ -131,15 +203,20 @@ fn main() -> anyhow::Result<()> {
             resume,
             merge_from,
         } => {
-            // Ctrl-C: long runs stop at the next block with a checkpoint written.
+            // Ctrl-C: runs stop at their next block; what is complete is written and the
+            // final message says what (a second Ctrl-C ends the process at once).
             ctrlc::set_handler(|| {
-                eprintln!("\nstopping at the next block (a checkpoint is written)...");
+                if repro::runner::stop_requested() {
+                    eprintln!("\nsecond Ctrl-C: ending now, without writing anything more");
+                    std::process::exit(130);
+                }
+                eprintln!("\nstopping at the next block boundary...");
                 repro::runner::request_stop();
             })
             .context("installing the Ctrl-C handler")?;
             let opts = RunOptions {
                 scale,
-                threads,
+                threads: threads.map(|t| t as usize),
                 seed,
                 out,
                 progress: true,
@@ -148,28 +225,11 @@ fn main() -> anyhow::Result<()> {
                 resume,
                 merge_from,
             };
-            let files = if names.iter().any(|n| n == "all") {
-                experiment_files(&root)?
-            } else {
-                let mut files = Vec::new();
-                for name in &names {
-                    // A path to a .toml file runs that file (your own experiment).
-                    let file = if name.ends_with(".toml") {
-                        PathBuf::from(name)
-                    } else {
-                        root.join("experiments").join(format!("{name}.toml"))
-                    };
-                    if !file.exists() {
-                        let known: Vec<String> = experiment_files(&root)?
-                            .iter()
-                            .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
-                            .collect();
-                        bail!("no experiment `{name}`: known are {}", known.join(", "));
-                    }
-                    files.push(file);
-                }
-                files
-            };
+            let files = resolve(&root, &names)?;
+            // Every file is checked before anything runs.
+            for f in &files {
+                repro::validate::check_file(f)?;
+            }
             for f in &files {
                 // With several experiments, --out DIR holds one folder per experiment.
                 let mut opts = opts.clone();
@@ -186,7 +246,7 @@ fn main() -> anyhow::Result<()> {
             quick,
             case,
             repeat,
-        } => bench::run(threads, quick, case, repeat as usize)?,
+        } => bench::run(threads.map(|t| t as usize), quick, case, repeat as usize)?,
     }
     Ok(())
 }

@@ -22,7 +22,8 @@ fn run(
     root: &Path,
     opts: &RunOptions,
 ) -> anyhow::Result<(RingExperiment, Vec<RingCaseResult>, PathBuf)> {
-    let (exp, results, out, seed, threads, total) = crate::report::run_ring_file(file, root, opts)?;
+    let (exp, results, out, seed, threads, total) =
+        crate::report::run_ring_file(file, root, opts, &[])?;
     crate::report::run_record(file, root, opts, &exp, seed, threads, total, &results)?
         .write(&out)?;
     Ok((exp, results, out))
@@ -77,7 +78,9 @@ fn run_resuming(
             cases: Some(todo),
             ..opts.clone()
         };
-        let (_, results, _, _, threads, total) = crate::report::run_ring_file(file, root, &sub)?;
+        let kept: Vec<RingCaseResult> = done.values().cloned().collect();
+        let (_, results, _, _, threads, total) =
+            crate::report::run_ring_file(file, root, &sub, &kept)?;
         (results, threads, total)
     };
     let mut resumed = Vec::new();

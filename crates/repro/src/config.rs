@@ -1,8 +1,9 @@
 //! Experiment files: serde structs with `deny_unknown_fields`, and validation that names the
 //! file, the key and the allowed range.
 
+use crate::validate::Checker;
 use serde::{Deserialize, Serialize};
-use sph_core::{Kernel, SphError, TimeStepping};
+use sph_core::{Kernel, TimeStepping};
 use std::path::{Path, PathBuf};
 use switches::SwitchConfig;
 use thiserror::Error;
@@ -95,61 +96,82 @@ pub struct DiscSetup {
 }
 
 impl DiscSetup {
-    /// Checks the values against their allowed ranges; `bad(key, value, allowed)` makes the
-    /// error that names the file.
-    pub fn validate(
-        &self,
-        bad: &dyn Fn(&str, String, &str) -> ConfigError,
-    ) -> Result<(), ConfigError> {
-        if self.particles < 100 {
-            return Err(bad(
-                "disc.particles",
-                self.particles.to_string(),
-                "[100, ∞)",
-            ));
-        }
-        if !(self.total_mass > 0.0 && self.total_mass.is_finite()) {
-            return Err(bad(
-                "disc.total_mass",
-                self.total_mass.to_string(),
-                "(0, ∞)",
-            ));
-        }
-        if !(self.inner_radius > 0.0 && self.inner_radius < self.outer_radius) {
-            return Err(bad(
-                "disc.inner_radius",
-                self.inner_radius.to_string(),
-                "(0, outer_radius)",
-            ));
-        }
-        if !self.outer_radius.is_finite() {
-            return Err(bad(
-                "disc.outer_radius",
-                self.outer_radius.to_string(),
-                "finite",
-            ));
-        }
-        let p = self.surface_density_exponent;
-        if !(-2.0..=4.0).contains(&p) {
-            return Err(bad(
-                "disc.surface_density_exponent",
-                p.to_string(),
-                "[-2, 4]",
-            ));
-        }
-        if !(self.star_mass > 0.0 && self.star_mass.is_finite()) {
-            return Err(bad("disc.star_mass", self.star_mass.to_string(), "(0, ∞)"));
-        }
+    /// Checks the values against their allowed ranges.
+    pub fn validate(&self, c: &Checker) -> Result<(), ConfigError> {
+        c.particles("disc.particles", self.particles)?;
+        c.positive_up_to("disc.total_mass", self.total_mass, 1e3)?;
+        c.positive_up_to("disc.outer_radius", self.outer_radius, 1e5)?;
+        c.real(
+            "disc.inner_radius",
+            self.inner_radius,
+            self.inner_radius > 0.0 && self.inner_radius < self.outer_radius,
+            "(0, outer_radius)",
+        )?;
+        c.within(
+            "disc.surface_density_exponent",
+            self.surface_density_exponent,
+            -2.0,
+            4.0,
+        )?;
+        c.positive_up_to("disc.star_mass", self.star_mass, 1e3)?;
         let acc = self.accretion_radius;
-        if !(acc >= 0.0 && acc < self.inner_radius) {
-            return Err(bad(
-                "disc.accretion_radius",
-                acc.to_string(),
-                "[0, inner_radius)",
-            ));
-        }
-        Ok(())
+        c.real(
+            "disc.accretion_radius",
+            acc,
+            acc >= 0.0 && acc < self.inner_radius,
+            "[0, inner_radius)",
+        )
     }
+}
+
+impl RingSetup {
+    /// Checks the values against their allowed ranges.
+    pub fn validate(&self, c: &Checker) -> Result<(), ConfigError> {
+        c.particles("ring.particles", self.particles)?;
+        c.positive_up_to("ring.total_mass", self.total_mass, 1e3)?;
+        c.positive_up_to("ring.radius", self.radius, 1e5)?;
+        c.within("ring.truncation", self.truncation, 1.0, 10.0)?;
+        c.real(
+            "ring.width",
+            self.width,
+            self.width > 0.0 && self.width * self.truncation < self.radius,
+            "(0, radius/truncation)",
+        )?;
+        c.positive_up_to("ring.star_mass", self.star_mass, 1e3)
+    }
+}
+
+/// The isothermal gas: `{prefix}.temperature` (K) and `{prefix}.mean_molecular_weight`.
+pub fn validate_gas(
+    c: &Checker,
+    prefix: &str,
+    temperature: f64,
+    mean_molecular_weight: f64,
+) -> Result<(), ConfigError> {
+    c.real(
+        &format!("{prefix}.temperature"),
+        temperature,
+        temperature > 0.0 && temperature < 1e8,
+        "(0, 1e8) K",
+    )?;
+    c.real(
+        &format!("{prefix}.mean_molecular_weight"),
+        mean_molecular_weight,
+        mean_molecular_weight > 0.0 && mean_molecular_weight < 100.0,
+        "(0, 100)",
+    )
+}
+
+/// AV parameters: α in [0, 10] (`alpha_key`), β in [0, 20] (`beta_key`).
+pub fn validate_av(
+    c: &Checker,
+    alpha_key: &str,
+    alpha: f64,
+    beta_key: &str,
+    beta: f64,
+) -> Result<(), ConfigError> {
+    c.within(alpha_key, alpha, 0.0, 10.0)?;
+    c.within(beta_key, beta, 0.0, 20.0)
 }
 
 /// `[physics]`.
@@ -184,6 +206,30 @@ pub struct Numerics {
 }
 
 impl Numerics {
+    /// Checks the values against their allowed ranges, for a run of `duration_years`.
+    pub fn validate(&self, c: &Checker, duration_years: f64) -> Result<(), ConfigError> {
+        c.within("numerics.neighbours", self.neighbours, 2.0, 1000.0)?;
+        c.count("numerics.max_levels", self.max_levels as usize, 1, 40)?;
+        c.positive_up_to("numerics.courant", self.courant, 1.0)?;
+        c.positive_up_to(
+            "numerics.acceleration_factor",
+            self.acceleration_factor,
+            1.0,
+        )?;
+        c.positive_up_to("numerics.orbit_fraction", self.orbit_fraction, 0.5)?;
+        c.sample_interval(
+            "numerics.sample_interval_years",
+            self.sample_interval_years,
+            duration_years,
+        )?;
+        c.real(
+            "numerics.h_tolerance",
+            self.h_tolerance,
+            self.h_tolerance > 0.0 && self.h_tolerance < 0.1,
+            "(0, 0.1)",
+        )
+    }
+
     /// The engine configuration these numerics give, with the physics of a run: pressure on
     /// or off, the isothermal sound speed (T in K, μ), α, β and the "∇·v < 0 only" gate.
     pub fn engine_config(
@@ -309,15 +355,24 @@ pub const RING_KINDS: &[&str] = &["ring_spreading", "alignments", "alignment_map
 
 /// Reads only `[experiment]` of a file, to list it or choose its runner.
 pub fn read_meta(path: &Path) -> Result<Meta, ConfigError> {
+    parse_meta(&read(path)?, path)
+}
+
+/// Parses only `[experiment]` of a file's text (`file` names it in errors).
+pub fn parse_meta(text: &str, file: &Path) -> Result<Meta, ConfigError> {
     #[derive(Deserialize)]
     struct Head {
         experiment: Meta,
     }
-    let text = read(path)?;
-    let head: Head = toml::from_str(&text).map_err(|e| ConfigError::Parse {
-        file: path.to_owned(),
+    let value: toml::Value = toml::from_str(text).map_err(|e| ConfigError::Parse {
+        file: file.to_owned(),
         message: e.to_string(),
     })?;
+    let head = Head::deserialize(value).map_err(|e| ConfigError::Parse {
+        file: file.to_owned(),
+        message: e.to_string(),
+    })?;
+    Checker::new(file).name(&head.experiment.name)?;
     Ok(head.experiment)
 }
 
@@ -328,14 +383,19 @@ fn read(path: &Path) -> Result<String, ConfigError> {
     })
 }
 
-/// Parses and validates a ring-spreading experiment from text (`file` names it in errors).
+/// Parses and validates a ring-layout experiment from text (`file` names it in errors), at
+/// the paper's scale and at the CI scale.
 pub fn parse_ring(text: &str, file: &Path) -> Result<RingExperiment, ConfigError> {
-    let exp: RingExperiment = toml::from_str(text).map_err(|e| ConfigError::Parse {
-        file: file.to_owned(),
-        message: e.to_string(),
-    })?;
-    exp.validate(file)?;
-    Ok(exp)
+    crate::validate::parse_validated(text, file)
+}
+
+impl crate::validate::Validate for RingExperiment {
+    fn validate(&self, c: &Checker) -> Result<(), ConfigError> {
+        self.check(c)
+    }
+    fn at_ci_scale(&self) -> Self {
+        self.at_scale(Scale::Ci)
+    }
 }
 
 /// Reads and validates a ring-spreading experiment file.
@@ -343,245 +403,77 @@ pub fn load_ring(path: &Path) -> Result<RingExperiment, ConfigError> {
     parse_ring(&read(path)?, path)
 }
 
-struct Checker<'a> {
-    file: &'a Path,
-}
-
-impl Checker<'_> {
-    fn check(&self, key: &str, value: f64, ok: bool, allowed: &str) -> Result<(), ConfigError> {
-        if ok && value.is_finite() {
-            Ok(())
-        } else {
-            Err(ConfigError::Invalid {
-                file: self.file.to_owned(),
-                key: key.to_owned(),
-                value: format!("{value}"),
-                allowed: allowed.to_owned(),
-            })
-        }
-    }
-
-    fn engine(&self, prefix: &str, e: SphError) -> ConfigError {
-        match e {
-            SphError::InvalidParameter {
-                name,
-                value,
-                allowed,
-            } => ConfigError::Invalid {
-                file: self.file.to_owned(),
-                key: format!("{prefix}.{name}"),
-                value,
-                allowed: allowed.to_owned(),
-            },
-            other => ConfigError::Parse {
-                file: self.file.to_owned(),
-                message: other.to_string(),
-            },
-        }
-    }
-}
-
 impl RingExperiment {
     /// Checks every value against its allowed range.
-    pub fn validate(&self, file: &Path) -> Result<(), ConfigError> {
-        let c = Checker { file };
-        if !RING_KINDS.contains(&self.experiment.kind.as_str()) {
-            return Err(ConfigError::Invalid {
-                file: file.to_owned(),
-                key: "experiment.kind".into(),
-                value: format!("\"{}\"", self.experiment.kind),
-                allowed: format!("one of {RING_KINDS:?} for this file's layout"),
-            });
+    pub fn check(&self, c: &Checker) -> Result<(), ConfigError> {
+        let kind = self.experiment.kind.as_str();
+        if !RING_KINDS.contains(&kind) {
+            return Err(c.invalid(
+                "experiment.kind",
+                format!("{kind:?}"),
+                format!("one of {RING_KINDS:?} for this file's layout"),
+            ));
         }
-        let needs_alignments = self.experiment.kind != "ring_spreading";
-        if needs_alignments && self.alignments.is_none() {
-            return Err(ConfigError::Invalid {
-                file: file.to_owned(),
-                key: "alignments".into(),
-                value: "missing".into(),
-                allowed: format!("an [alignments] table for kind `{}`", self.experiment.kind),
-            });
+        c.name(&self.experiment.name)?;
+        if kind != "ring_spreading" && self.alignments.is_none() {
+            return Err(c.invalid(
+                "alignments",
+                "missing",
+                format!("an [alignments] table for kind `{kind}`"),
+            ));
         }
-        if self.experiment.kind == "alignment_map" && self.figure.is_none() {
-            return Err(ConfigError::Invalid {
-                file: file.to_owned(),
-                key: "figure".into(),
-                value: "missing".into(),
-                allowed: "a [figure] table with x = [min, max] and y = [min, max] (au)".into(),
-            });
+        if kind == "alignment_map" && self.figure.is_none() {
+            return Err(c.invalid(
+                "figure",
+                "missing",
+                "a [figure] table with x = [min, max] and y = [min, max] (au)",
+            ));
         }
-        let r = &self.ring;
-        c.check(
-            "ring.particles",
-            r.particles as f64,
-            r.particles >= 100,
-            "[100, ∞)",
-        )?;
-        c.check(
-            "ring.total_mass",
-            r.total_mass,
-            r.total_mass > 0.0,
-            "(0, ∞)",
-        )?;
-        c.check("ring.radius", r.radius, r.radius > 0.0, "(0, ∞)")?;
-        c.check(
-            "ring.width",
-            r.width,
-            r.width > 0.0 && r.width * r.truncation < r.radius,
-            "(0, radius/truncation)",
-        )?;
-        c.check(
-            "ring.truncation",
-            r.truncation,
-            r.truncation >= 1.0 && r.truncation <= 10.0,
-            "[1, 10]",
-        )?;
-        c.check("ring.star_mass", r.star_mass, r.star_mass > 0.0, "(0, ∞)")?;
+        self.ring.validate(c)?;
         let p = &self.physics;
-        c.check(
-            "physics.temperature",
-            p.temperature,
-            p.temperature > 0.0 && p.temperature < 1e8,
-            "(0, 1e8) K",
-        )?;
-        c.check(
-            "physics.mean_molecular_weight",
-            p.mean_molecular_weight,
-            p.mean_molecular_weight > 0.0 && p.mean_molecular_weight < 100.0,
-            "(0, 100)",
-        )?;
-        c.check(
-            "physics.beta",
-            p.beta,
-            (0.0..=20.0).contains(&p.beta),
-            "[0, 20]",
-        )?;
-        c.check(
-            "physics.duration_years",
-            p.duration_years,
-            p.duration_years > 0.0,
-            "(0, ∞)",
-        )?;
+        validate_gas(c, "physics", p.temperature, p.mean_molecular_weight)?;
+        c.within("physics.beta", p.beta, 0.0, 20.0)?;
+        c.duration("physics.duration_years", p.duration_years)?;
         let n = &self.numerics;
-        c.check(
-            "numerics.neighbours",
-            n.neighbours,
-            (2.0..=1000.0).contains(&n.neighbours),
-            "[2, 1000]",
-        )?;
-        c.check(
-            "numerics.max_levels",
-            n.max_levels as f64,
-            (1..=40).contains(&n.max_levels),
-            "[1, 40]",
-        )?;
-        c.check(
-            "numerics.courant",
-            n.courant,
-            n.courant > 0.0 && n.courant <= 1.0,
-            "(0, 1]",
-        )?;
-        c.check(
-            "numerics.acceleration_factor",
-            n.acceleration_factor,
-            n.acceleration_factor > 0.0 && n.acceleration_factor <= 1.0,
-            "(0, 1]",
-        )?;
-        c.check(
-            "numerics.orbit_fraction",
-            n.orbit_fraction,
-            n.orbit_fraction > 0.0 && n.orbit_fraction <= 0.5,
-            "(0, 0.5]",
-        )?;
-        c.check(
-            "numerics.sample_interval_years",
-            n.sample_interval_years,
-            n.sample_interval_years > 0.0 && n.sample_interval_years <= p.duration_years,
-            "(0, duration_years]",
-        )?;
-        c.check(
-            "numerics.h_tolerance",
-            n.h_tolerance,
-            n.h_tolerance > 0.0 && n.h_tolerance < 0.1,
-            "(0, 0.1)",
-        )?;
+        n.validate(c, p.duration_years)?;
         let d = &self.diagnostics;
-        c.check(
-            "diagnostics.bins",
-            d.bins as f64,
-            (1..=100_000).contains(&d.bins),
-            "[1, 100000]",
-        )?;
-        c.check(
+        c.count("diagnostics.bins", d.bins, 1, 100_000)?;
+        c.positive_up_to("diagnostics.r_max", d.r_max, 1e5)?;
+        c.real(
             "diagnostics.r_min",
             d.r_min,
             d.r_min >= 0.0 && d.r_min < d.r_max,
             "[0, r_max)",
         )?;
-        if self.cases.is_empty() {
-            return Err(ConfigError::Invalid {
-                file: file.to_owned(),
-                key: "case".into(),
-                value: "[]".into(),
-                allowed: "at least one [[case]]".into(),
-            });
-        }
+        c.labels(self.cases.iter().map(|k| k.label.as_str()))?;
         for (k, case) in self.cases.iter().enumerate() {
-            c.check(
-                &format!("case[{k}].alpha"),
-                case.alpha,
-                (0.0..=10.0).contains(&case.alpha),
-                "[0, 10]",
-            )?;
-            case.switch
-                .validate()
-                .map_err(|e| c.engine(&format!("case[{k}].switch"), e))?;
+            c.within(&format!("case[{k}].alpha"), case.alpha, 0.0, 10.0)?;
+            c.switch(&format!("case[{k}].switch"), &case.switch)?;
         }
         if let Some(a) = &self.alignments {
-            c.check(
-                "alignments.radius_factor",
-                a.radius_factor,
-                a.radius_factor > 0.0 && a.radius_factor <= 2.0,
-                "(0, 2]",
-            )?;
-            c.check(
+            c.positive_up_to("alignments.radius_factor", a.radius_factor, 2.0)?;
+            c.real(
                 "alignments.threshold",
                 a.threshold,
                 a.threshold > 0.0 && a.threshold < 1.0,
                 "(0, 1)",
             )?;
-            let every = a.interval_years / n.sample_interval_years;
-            c.check(
+            c.multiple_of(
                 "alignments.interval_years",
                 a.interval_years,
-                every >= 1.0 && (every - every.round()).abs() < 1e-9,
-                "a positive multiple of numerics.sample_interval_years",
+                n.sample_interval_years,
+                "numerics.sample_interval_years",
             )?;
         }
         if let Some(w) = &self.figure {
-            c.check(
-                "figure.x",
-                w.x[1],
-                w.x[0] < w.x[1],
-                "[min, max] with min < max",
-            )?;
-            c.check(
-                "figure.y",
-                w.y[1],
-                w.y[0] < w.y[1],
-                "[min, max] with min < max",
-            )?;
+            c.interval("figure.x", w.x)?;
+            c.interval("figure.y", w.y)?;
         }
         if let Some(np) = self.scale.ci.particles {
-            c.check("scale.ci.particles", np as f64, np >= 100, "[100, ∞)")?;
+            c.particles("scale.ci.particles", np)?;
         }
         if let Some(t) = self.scale.ci.duration_years {
-            c.check(
-                "scale.ci.duration_years",
-                t,
-                t >= n.sample_interval_years,
-                "[sample_interval_years, ∞)",
-            )?;
+            c.duration("scale.ci.duration_years", t)?;
         }
         Ok(())
     }

@@ -22,3 +22,4 @@ pub mod runner;
 pub use config::{ConfigError, Scale};
 pub mod switch_map;
 pub mod switch_values;
+pub mod validate;

@@ -7,8 +7,9 @@
 //! of about a third of the orbital period, whatever the number of particles; we measure the
 //! ratio P_B/P_orb for every tracked particle at two particle numbers.
 
-use crate::config::{ConfigError, DiscSetup, Meta, Numerics, Scale};
+use crate::config::{ConfigError, DiscSetup, Meta, Numerics, Scale, validate_av, validate_gas};
 use crate::runner::{self, Progress, RunOptions};
+use crate::validate::Checker;
 use anyhow::Context;
 use diagnostics::periodogram::dominant_period;
 use plotters::coord::Shift;
@@ -84,68 +85,79 @@ pub struct PeriodicityExperiment {
 }
 
 impl PeriodicityExperiment {
-    /// Parses and validates the file's text.
+    /// Parses and validates the file's text, at the paper's scale and at the CI scale.
     pub fn parse(text: &str, file: &Path) -> Result<Self, ConfigError> {
-        let exp: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            file: file.to_owned(),
-            message: e.to_string(),
-        })?;
-        exp.validate(file)?;
-        Ok(exp)
+        crate::validate::parse_validated(text, file)
     }
 
-    fn validate(&self, file: &Path) -> Result<(), ConfigError> {
-        let bad = |key: &str, value: String, allowed: &str| ConfigError::Invalid {
-            file: file.to_owned(),
-            key: key.to_owned(),
-            value,
-            allowed: allowed.to_owned(),
-        };
-        self.disc.validate(&bad)?;
+    /// Checks every value against its allowed range.
+    fn check(&self, c: &Checker) -> Result<(), ConfigError> {
+        c.name(&self.experiment.name)?;
+        self.disc.validate(c)?;
         let p = &self.physics;
-        if !(p.alpha >= 0.0 && p.alpha <= 10.0) {
-            return Err(bad("physics.alpha", p.alpha.to_string(), "[0, 10]"));
-        }
-        if !(p.temperature > 0.0 && p.temperature < 1e8) {
-            return Err(bad(
-                "physics.temperature",
-                p.temperature.to_string(),
-                "(0, 1e8) K",
-            ));
-        }
+        validate_gas(c, "physics", p.temperature, p.mean_molecular_weight)?;
+        validate_av(c, "physics.alpha", p.alpha, "physics.beta", p.beta)?;
+        c.switch("physics.switch", &p.switch)?;
+        c.duration("physics.duration_years", p.duration_years)?;
+        self.numerics.validate(c, p.duration_years)?;
         let t = &self.tracking;
-        if !(t.discard_years >= 0.0 && t.discard_years + t.figure_years < p.duration_years) {
-            return Err(bad(
-                "tracking.discard_years",
-                t.discard_years.to_string(),
-                "[0, duration_years − figure_years)",
-            ));
+        let (r_in, r_out) = (self.disc.inner_radius, self.disc.outer_radius);
+        c.each(
+            "tracking.figure_radii",
+            &t.figure_radii,
+            |r| r >= r_in && r <= r_out,
+            "each in [disc.inner_radius, disc.outer_radius]",
+        )?;
+        c.count(
+            "tracking.figure_radii (length)",
+            t.figure_radii.len(),
+            1,
+            12,
+        )?;
+        c.real(
+            "tracking.figure_years",
+            t.figure_years,
+            t.figure_years > 0.0,
+            "(0, duration_years − discard_years)",
+        )?;
+        c.real(
+            "tracking.discard_years",
+            t.discard_years,
+            t.discard_years >= 0.0 && t.discard_years + t.figure_years < p.duration_years,
+            "[0, duration_years − figure_years)",
+        )?;
+        c.count("tracking.sample", t.sample, 1, 10_000)?;
+        c.positive_up_to(
+            "tracking.max_frequency_per_orbit",
+            t.max_frequency_per_orbit,
+            1e3,
+        )?;
+        c.within("tracking.oversample", t.oversample, 1.0, 100.0)?;
+        // The periodogram's grid: f_max T · oversample frequencies, largest for the innermost
+        // orbit (P = R^1.5 / sqrt(M) yr).
+        let inner_period = r_in.powf(1.5) / self.disc.star_mass.sqrt();
+        let grid = t.max_frequency_per_orbit * t.oversample * p.duration_years / inner_period;
+        c.real(
+            "tracking.max_frequency_per_orbit",
+            t.max_frequency_per_orbit,
+            grid <= 1e8,
+            &format!(
+                "a periodogram grid (max_frequency_per_orbit · oversample · duration / inner orbital period) of at most 1e8 frequencies; this one has {grid:.3e}"
+            ),
+        )?;
+        c.particles("tracking.compare_particles", t.compare_particles)?;
+        c.increasing("tracking.bins", &t.bins, 2)?;
+        c.count("tracking.bins (length)", t.bins.len(), 2, 1000)?;
+        let ci = &self.scale.ci;
+        if let Some(n) = ci.particles {
+            c.particles("scale.ci.particles", n)?;
         }
-        if !(t.max_frequency_per_orbit > 0.0 && t.oversample >= 1.0) {
-            return Err(bad(
-                "tracking.max_frequency_per_orbit",
-                t.max_frequency_per_orbit.to_string(),
-                "(0, ∞), with oversample ≥ 1",
-            ));
+        if let Some(n) = ci.compare_particles {
+            c.particles("scale.ci.compare_particles", n)?;
         }
-        if t.bins.len() < 2 || t.bins.windows(2).any(|w| w[0] >= w[1]) {
-            return Err(bad(
-                "tracking.bins",
-                format!("{:?}", t.bins),
-                "at least two increasing edges",
-            ));
+        if let Some(y) = ci.duration_years {
+            c.duration("scale.ci.duration_years", y)?;
         }
-        if t.compare_particles < 100 {
-            return Err(bad(
-                "tracking.compare_particles",
-                t.compare_particles.to_string(),
-                "[100, ∞)",
-            ));
-        }
-        p.switch.validate().map_err(|e| ConfigError::Parse {
-            file: file.to_owned(),
-            message: format!("physics.switch: {e}"),
-        })?;
         Ok(())
     }
 
@@ -160,6 +172,15 @@ impl PeriodicityExperiment {
             e.physics.duration_years = c.duration_years.unwrap_or(e.physics.duration_years);
         }
         e
+    }
+}
+
+impl crate::validate::Validate for PeriodicityExperiment {
+    fn validate(&self, c: &Checker) -> Result<(), ConfigError> {
+        self.check(c)
+    }
+    fn at_ci_scale(&self) -> Self {
+        self.at_scale(Scale::Ci)
     }
 }
 
@@ -277,6 +298,12 @@ pub fn run_one(
                 }
             }
         };
+        runner::stop_point(|| {
+            format!(
+                "the disc with {particles} particles stopped at t = {} yr; nothing was written (this kind has no checkpoints: rerun to start again)",
+                (b - 1) as f64 * exp.numerics.sample_interval_years
+            )
+        })?;
         sim.advance_block_observed(&mut record)
             .map_err(|e| anyhow::anyhow!("disc with {particles} particles: {e}"))?;
         bar.set_position((b as f64 * exp.numerics.sample_interval_years) as u64);

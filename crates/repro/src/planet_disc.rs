@@ -7,8 +7,9 @@
 //! checkpoint written. Particle snapshots go to Parquet (not committed). At the end: Σ maps,
 //! Σ(R) profiles and the numbers of the gap, the wakes, the AV multiplier and accretion.
 
-use crate::config::{ConfigError, DiscSetup, Meta, Numerics, Scale};
+use crate::config::{ConfigError, DiscSetup, Meta, Numerics, Scale, validate_gas};
 use crate::runner::{self, Progress, RunOptions};
+use crate::validate::Checker;
 use anyhow::Context;
 use diagnostics::map::{Grid, interpolate_points, surface_density_grid};
 use diagnostics::profile::{Profile, surface_density};
@@ -135,50 +136,37 @@ pub struct PlanetExperiment {
 }
 
 impl PlanetExperiment {
-    /// Parses and validates the file's text.
+    /// Parses and validates the file's text, at the paper's scale and at the CI scale.
     pub fn parse(text: &str, file: &Path) -> Result<Self, ConfigError> {
-        let exp: Self = toml::from_str(text).map_err(|e| ConfigError::Parse {
-            file: file.to_owned(),
-            message: e.to_string(),
-        })?;
-        let bad = |key: &str, value: String, allowed: &str| ConfigError::Invalid {
-            file: file.to_owned(),
-            key: key.to_owned(),
-            value,
-            allowed: allowed.to_owned(),
-        };
-        exp.disc.validate(&bad)?;
-        let p = &exp.planet;
-        if !(p.mass_jupiter > 0.0 && p.mass_jupiter < 100.0) {
-            return Err(bad(
-                "planet.mass_jupiter",
-                p.mass_jupiter.to_string(),
-                "(0, 100)",
-            ));
-        }
-        if !(p.orbit_radius > exp.disc.accretion_radius && p.orbit_radius.is_finite()) {
-            return Err(bad(
-                "planet.orbit_radius",
-                p.orbit_radius.to_string(),
-                "(disc.accretion_radius, ∞) au",
-            ));
-        }
-        if !(p.softening_hill >= 0.0 && p.softening_hill <= 2.0) {
-            return Err(bad(
-                "planet.softening_hill",
-                p.softening_hill.to_string(),
-                "[0, 2]",
-            ));
-        }
-        if !(p.accretion_hill >= 0.0 && p.accretion_hill <= 1.0) {
-            return Err(bad(
-                "planet.accretion_hill",
-                p.accretion_hill.to_string(),
-                "[0, 1]",
-            ));
-        }
-        let o = &exp.output;
-        let dt = exp.numerics.sample_interval_years;
+        crate::validate::parse_validated(text, file)
+    }
+
+    /// Checks every value against its allowed range.
+    fn check(&self, c: &Checker) -> Result<(), ConfigError> {
+        c.name(&self.experiment.name)?;
+        self.disc.validate(c)?;
+        let p = &self.planet;
+        c.real(
+            "planet.mass_jupiter",
+            p.mass_jupiter,
+            p.mass_jupiter > 0.0 && p.mass_jupiter < 100.0,
+            "(0, 100)",
+        )?;
+        c.real(
+            "planet.orbit_radius",
+            p.orbit_radius,
+            p.orbit_radius > self.disc.accretion_radius && p.orbit_radius <= 1e5,
+            "(disc.accretion_radius, 1e5] au",
+        )?;
+        c.within("planet.softening_hill", p.softening_hill, 0.0, 2.0)?;
+        c.within("planet.accretion_hill", p.accretion_hill, 0.0, 1.0)?;
+        let ph = &self.physics;
+        validate_gas(c, "physics", ph.temperature, ph.mean_molecular_weight)?;
+        c.within("physics.beta", ph.beta, 0.0, 20.0)?;
+        c.duration("physics.duration_years", ph.duration_years)?;
+        self.numerics.validate(c, ph.duration_years)?;
+        let o = &self.output;
+        let dt = self.numerics.sample_interval_years;
         for (key, v) in [
             (
                 "output.checkpoint_interval_years",
@@ -186,39 +174,30 @@ impl PlanetExperiment {
             ),
             ("output.snapshot_interval_years", o.snapshot_interval_years),
         ] {
-            let k = v / dt;
-            if !(k >= 1.0 && (k - k.round()).abs() < 1e-9) {
-                return Err(bad(
-                    key,
-                    v.to_string(),
-                    "a positive multiple of numerics.sample_interval_years",
-                ));
-            }
+            c.multiple_of(key, v, dt, "numerics.sample_interval_years")?;
         }
-        if !(16..=4096).contains(&o.map_cells) {
-            return Err(bad(
-                "output.map_cells",
-                o.map_cells.to_string(),
-                "[16, 4096]",
-            ));
+        c.count("output.map_cells", o.map_cells, 16, 4096)?;
+        c.positive_up_to("output.map_extent", o.map_extent, 1e5)?;
+        c.count("output.profile_bins", o.profile_bins, 1, 100_000)?;
+        c.each(
+            "output.wake_radii",
+            &o.wake_radii,
+            |r| r > 0.0 && r <= o.map_extent,
+            "each in (0, output.map_extent]",
+        )?;
+        c.count("output.wake_radii (length)", o.wake_radii.len(), 0, 100)?;
+        c.labels(self.cases.iter().map(|k| k.label.as_str()))?;
+        for (k, case) in self.cases.iter().enumerate() {
+            c.within(&format!("case[{k}].alpha"), case.alpha, 0.0, 10.0)?;
+            c.switch(&format!("case[{k}].switch"), &case.switch)?;
         }
-        if exp.cases.is_empty() {
-            return Err(bad("case", "[]".into(), "at least one [[case]]"));
+        if let Some(n) = self.scale.ci.particles {
+            c.particles("scale.ci.particles", n)?;
         }
-        for (k, c) in exp.cases.iter().enumerate() {
-            if !(0.0..=10.0).contains(&c.alpha) {
-                return Err(bad(
-                    &format!("case[{k}].alpha"),
-                    c.alpha.to_string(),
-                    "[0, 10]",
-                ));
-            }
-            c.switch.validate().map_err(|e| ConfigError::Parse {
-                file: file.to_owned(),
-                message: format!("case[{k}].switch: {e}"),
-            })?;
+        if let Some(y) = self.scale.ci.duration_years {
+            c.duration("scale.ci.duration_years", y)?;
         }
-        Ok(exp)
+        Ok(())
     }
 
     /// The experiment at a scale.
@@ -300,6 +279,15 @@ impl PlanetExperiment {
     }
 }
 
+impl crate::validate::Validate for PlanetExperiment {
+    fn validate(&self, c: &Checker) -> Result<(), ConfigError> {
+        self.check(c)
+    }
+    fn at_ci_scale(&self) -> Self {
+        self.at_scale(Scale::Ci)
+    }
+}
+
 /// What one case measured.
 #[derive(Debug, Clone)]
 pub struct PlanetCaseResult {
@@ -344,13 +332,6 @@ pub struct Interrupted {
     pub checkpoint: String,
 }
 
-fn slug(label: &str) -> String {
-    label
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect()
-}
-
 /// Writes a particle snapshot with the column names SPH tools expect.
 fn write_snapshot(sim: &Simulation<2>, path: &Path) -> anyhow::Result<()> {
     let p = &sim.particles;
@@ -390,7 +371,7 @@ pub fn run_case(
     let snap_dir = out.join("snapshots");
     std::fs::create_dir_all(&ckpt_dir)?;
     std::fs::create_dir_all(&snap_dir)?;
-    let ckpt = ckpt_dir.join(format!("{}.ckpt", slug(&case.label)));
+    let ckpt = ckpt_dir.join(format!("{}.ckpt", crate::validate::file_label(&case.label)));
     let (pos, vel, mass) = crate::ic::power_law_disc(&exp.disc, seed);
     let profile_of = |x: &[Vector<2>], m: &[f64]| {
         let pad = 0.2 * (exp.disc.outer_radius - exp.disc.inner_radius);
@@ -449,7 +430,7 @@ pub fn run_case(
                 &sim,
                 &snap_dir.join(format!(
                     "{}_t{:06.1}yr.parquet",
-                    slug(&case.label),
+                    crate::validate::file_label(&case.label),
                     b as f64 * dt
                 )),
             )?;

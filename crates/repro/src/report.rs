@@ -176,13 +176,20 @@ pub type RingRun = (
 );
 
 /// Loads a ring-layout file at the options' scale, keeps the selected cases, and runs them
-/// (through the options' run cache) into the output directory it creates.
-pub fn run_ring_file(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<RingRun> {
+/// (through the options' run cache) into the output directory it creates. After Ctrl-C it
+/// writes the finished cases (with `kept`, rows an earlier run left that a resumed run
+/// keeps) as [`write_stopped`] says, and returns a [`runner::Stopped`] that lists them.
+pub fn run_ring_file(
+    file: &Path,
+    root: &Path,
+    opts: &RunOptions,
+    kept: &[RingCaseResult],
+) -> anyhow::Result<RingRun> {
     let mut exp: RingExperiment = config::load_ring(file)?.at_scale(opts.scale);
     runner::select_cases(&mut exp.cases, &opts.cases, file)?;
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
     let out = opts.output_dir(root, &exp.experiment.name);
-    std::fs::create_dir_all(&out).with_context(|| format!("creating {}", out.display()))?;
+    crate::validate::writable_dir(&out)?;
     let progress = Progress::new(opts.progress);
     let start = Instant::now();
     let (results, threads) = runner::with_threads(opts.threads, || {
@@ -191,7 +198,17 @@ pub fn run_ring_file(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Res
             rayon::current_num_threads(),
         )
     })?;
-    let results = results?;
+    let results = match results {
+        Ok(r) => r,
+        Err(e) => match e.downcast::<ring_spreading::RingStopped>() {
+            Ok(stop) => {
+                let total = start.elapsed().as_secs_f64();
+                let record = (file, root, opts, seed, threads, total);
+                return Err(write_stopped(record, &exp, stop, kept, &out)?.into());
+            }
+            Err(other) => return Err(other),
+        },
+    };
     Ok((
         exp,
         results,
@@ -202,9 +219,63 @@ pub fn run_ring_file(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Res
     ))
 }
 
+/// After Ctrl-C: writes the finished cases (and `kept`) into `out`, as `run.toml` and the
+/// frames an alignment run's `--resume` reads back (`alignment_timeseries`) or a ring
+/// run's table (`NAME` and `timeseries`); no markdown and no figures, which would look like
+/// a finished table. Returns the message that says what was written.
+fn write_stopped(
+    (file, root, opts, seed, threads, total): (&Path, &Path, &RunOptions, u64, usize, f64),
+    exp: &RingExperiment,
+    stop: ring_spreading::RingStopped,
+    kept: &[RingCaseResult],
+    out: &Path,
+) -> anyhow::Result<runner::Stopped> {
+    let mut rows: Vec<RingCaseResult> = kept.to_vec();
+    rows.extend(stop.finished);
+    rows.sort_by_key(|r| exp.cases.iter().position(|c| c.label == r.label));
+    let stopped: Vec<String> = stop
+        .stopped
+        .iter()
+        .map(|s| format!("`{}` at t = {} yr", s.label, s.years))
+        .collect();
+    let labels: Vec<String> = rows.iter().map(|r| format!("`{}`", r.label)).collect();
+    if rows.is_empty() {
+        return Ok(runner::Stopped(format!(
+            "no case had finished, nothing was written; stopped: {}",
+            stopped.join(", ")
+        )));
+    }
+    let mut record = run_record(file, root, opts, exp, seed, threads, total, &rows)?;
+    record.resumed_cases = kept.iter().map(|r| r.label.clone()).collect();
+    record.write(out)?;
+    let written = if exp.alignments.is_some() {
+        write_frame(
+            &mut crate::alignments::alignment_time_series(&rows)?,
+            out,
+            "alignment_timeseries",
+        )?;
+        "run.toml, alignment_timeseries.csv/.parquet"
+    } else {
+        write_frame(&mut ring_frame(&rows)?, out, &exp.experiment.name)?;
+        write_frame(&mut ring_time_series(&rows)?, out, "timeseries")?;
+        "run.toml, the table's .csv/.parquet and timeseries.csv/.parquet (no markdown, no figures)"
+    };
+    let next = if exp.experiment.kind == "alignments" {
+        "; `--resume` keeps them and runs the rest"
+    } else {
+        "; this kind has no checkpoints: rerun to complete the table"
+    };
+    Ok(runner::Stopped(format!(
+        "finished case(s) {} written to {} ({written}); stopped and not written: {}{next}",
+        labels.join(", "),
+        out.display(),
+        stopped.join(", ")
+    )))
+}
+
 /// Runs a ring-spreading experiment file and writes everything into the output directory.
 pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<RingOutcome> {
-    let (exp, results, out, seed, threads, total) = run_ring_file(file, root, opts)?;
+    let (exp, results, out, seed, threads, total) = run_ring_file(file, root, opts, &[])?;
     let mut frame = ring_frame(&results)?;
     write_frame(&mut frame, &out, &exp.experiment.name)?;
     let mut series = ring_time_series(&results)?;

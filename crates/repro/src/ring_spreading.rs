@@ -132,6 +132,13 @@ pub fn run_case(
     };
     measure(&sim, 0.0);
     for k in 1..=blocks {
+        if crate::runner::stop_requested() {
+            return Err(CaseStopped {
+                label: case.label.clone(),
+                years: (k - 1) as f64 * exp.numerics.sample_interval_years,
+            }
+            .into());
+        }
         sim.advance_block()
             .map_err(|e| anyhow::anyhow!("case `{}`: {e}", case.label))?;
         times.push(k as f64 * exp.numerics.sample_interval_years);
@@ -254,9 +261,37 @@ fn cache_key(exp: &RingExperiment, case: &Case, seed: u64) -> String {
     )
 }
 
+/// A case that Ctrl-C stopped at the block boundary after `years`.
+#[derive(Debug, thiserror::Error)]
+#[error("case `{label}` stopped at t = {years} yr")]
+pub struct CaseStopped {
+    pub label: String,
+    pub years: f64,
+}
+
+/// What [`run_all`] returns when Ctrl-C stopped some of its cases: the cases that had
+/// finished (in the file's order) and where the others stopped.
+#[derive(thiserror::Error)]
+#[error("{} of the cases finished, {} stopped", finished.len(), stopped.len())]
+pub struct RingStopped {
+    pub finished: Vec<RingCaseResult>,
+    pub stopped: Vec<CaseStopped>,
+}
+
+impl std::fmt::Debug for RingStopped {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let labels: Vec<&str> = self.finished.iter().map(|r| r.label.as_str()).collect();
+        f.debug_struct("RingStopped")
+            .field("finished", &labels)
+            .field("stopped", &self.stopped)
+            .finish()
+    }
+}
+
 /// Runs every case of the experiment (or those whose labels are in `only`), in parallel over
 /// cases (each case is itself parallel over particles); results come back in the file's
-/// order. Cases already in `cache` are not run again.
+/// order. Cases already in `cache` are not run again. After Ctrl-C every running case stops
+/// at its next block and the error is a [`RingStopped`].
 pub fn run_all(
     exp: &RingExperiment,
     seed: u64,
@@ -284,11 +319,28 @@ pub fn run_all(
         .iter()
         .map(|c| progress.bar(&c.label, exp.physics.duration_years.round() as u64))
         .collect();
-    let fresh: Vec<RingCaseResult> = todo
+    let outcomes: Vec<anyhow::Result<RingCaseResult>> = todo
         .par_iter()
         .zip(bars.par_iter())
         .map(|(case, bar)| run_case(exp, case, seed, bar))
-        .collect::<anyhow::Result<_>>()?;
+        .collect();
+    let mut fresh = Vec::new();
+    let mut stopped = Vec::new();
+    for outcome in outcomes {
+        match outcome {
+            Ok(r) => fresh.push(r),
+            Err(e) => match e.downcast::<CaseStopped>() {
+                Ok(s) => stopped.push(s),
+                Err(other) => return Err(other),
+            },
+        }
+    }
+    if !stopped.is_empty() {
+        let mut finished: Vec<RingCaseResult> = known.into_iter().flatten().collect();
+        finished.extend(fresh);
+        finished.sort_by_key(|r| exp.cases.iter().position(|c| c.label == r.label));
+        return Err(RingStopped { finished, stopped }.into());
+    }
     let mut map = cache
         .0
         .lock()

@@ -61,9 +61,30 @@ pub fn request_stop() {
     STOP.store(true, std::sync::atomic::Ordering::SeqCst);
 }
 
+/// Withdraws a stop request, for a process that runs again after a stop (tests do).
+pub fn clear_stop() {
+    STOP.store(false, std::sync::atomic::Ordering::SeqCst);
+}
+
 /// True once [`request_stop`] was called.
 pub fn stop_requested() -> bool {
     STOP.load(std::sync::atomic::Ordering::SeqCst)
+}
+
+/// A run that Ctrl-C ([`request_stop`]) ended before its end: the text says what was
+/// written and how to continue. `cargo xtask` exits with status 130 on it.
+#[derive(Debug, thiserror::Error)]
+#[error("stopped by Ctrl-C: {0}")]
+pub struct Stopped(pub String);
+
+/// `Err(Stopped(what()))` once a stop was requested; called where the state is consistent
+/// by kinds that keep nothing of an unfinished run.
+pub fn stop_point(what: impl FnOnce() -> String) -> Result<(), Stopped> {
+    if stop_requested() {
+        Err(Stopped(what()))
+    } else {
+        Ok(())
+    }
 }
 
 /// Keeps the cases whose labels `only` lists (all when `None`). When several experiments are

@@ -12,6 +12,7 @@ use crate::ic::gaussian_ring;
 use crate::switch_values::{
     SwitchValuesExperiment, add_convergence, measure, settle, zone_members,
 };
+use crate::validate::Checker;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -42,6 +43,35 @@ impl SwitchMapExperiment {
     fn meta(&self) -> &Meta {
         &self.values.experiment
     }
+}
+
+impl crate::validate::Validate for SwitchMapExperiment {
+    /// Checks every value: those of the `switch_values` sections and the figure's.
+    fn validate(&self, c: &Checker) -> Result<(), crate::ConfigError> {
+        self.values.check(c)?;
+        let f = &self.figure;
+        if f.which != "fig1" && f.which != "fig4" {
+            return Err(c.invalid(
+                "figure.which",
+                format!("{:?}", f.which),
+                "\"fig1\" or \"fig4\"",
+            ));
+        }
+        c.interval("figure.x", f.x)?;
+        c.interval("figure.y", f.y)
+    }
+
+    fn at_ci_scale(&self) -> Self {
+        Self {
+            figure: self.figure.clone(),
+            values: self.values.at_scale(crate::Scale::Ci),
+        }
+    }
+}
+
+/// Reads and validates a `switch_map` experiment, at the paper's scale and at the CI scale.
+pub fn parse(text: &str, file: &Path) -> Result<SwitchMapExperiment, crate::ConfigError> {
+    crate::validate::parse_validated(text, file)
 }
 
 type DrawResult = Result<(), Box<dyn std::error::Error>>;
@@ -198,22 +228,8 @@ pub fn repro(file: &Path, root: &Path, opts: &crate::runner::RunOptions) -> anyh
     use anyhow::Context;
     let text =
         std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
-    let exp: SwitchMapExperiment =
-        toml::from_str(&text).map_err(|e| crate::ConfigError::Parse {
-            file: file.to_owned(),
-            message: e.to_string(),
-        })?;
-    exp.values.validate(file)?;
+    let exp = parse(&text, file)?;
     let start = std::time::Instant::now();
-    if exp.figure.which != "fig1" && exp.figure.which != "fig4" {
-        return Err(crate::ConfigError::Invalid {
-            file: file.to_owned(),
-            key: "figure.which".into(),
-            value: format!("\"{}\"", exp.figure.which),
-            allowed: "\"fig1\" or \"fig4\"".into(),
-        }
-        .into());
-    }
     let v = exp.values.at_scale(opts.scale);
     let seed = opts.seed.unwrap_or(v.experiment.seed);
     let out = opts.output_dir(root, &exp.meta().name);

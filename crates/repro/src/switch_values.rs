@@ -2,8 +2,9 @@
 //! Keplerian indicator NK and the Cullen-Dehnen α_loc measured on the random ring, on the ring
 //! after it has settled under pressure and AV, and inside and outside a convergence zone.
 
-use crate::config::{Meta, Numerics, RingSetup};
+use crate::config::{Meta, Numerics, RingSetup, validate_av, validate_gas};
 use crate::ic::gaussian_ring;
+use crate::validate::{Checker, MAX_DURATION_YEARS};
 use diagnostics::stats::{Summary, summarise};
 use serde::{Deserialize, Serialize};
 use sph_core::eos::SoundSpeed;
@@ -385,6 +386,12 @@ pub fn settle(
     )?;
     let blocks = (s.years / n.sample_interval_years).round() as usize;
     for k in 1..=blocks {
+        crate::runner::stop_point(|| {
+            format!(
+                "the ring's settling run stopped at t = {} yr; nothing was written (this kind has no checkpoints: rerun to start again)",
+                (k - 1) as f64 * n.sample_interval_years
+            )
+        })?;
         sim.advance_block()?;
         bar.set_position((k as f64 * n.sample_interval_years) as u64);
     }
@@ -485,84 +492,125 @@ pub fn run(
 
 impl SwitchValuesExperiment {
     /// Checks values against their allowed ranges.
-    pub fn validate(&self, file: &std::path::Path) -> Result<(), crate::ConfigError> {
-        let bad = |key: &str, value: String, allowed: &str| crate::ConfigError::Invalid {
-            file: file.to_owned(),
-            key: key.to_owned(),
-            value,
-            allowed: allowed.to_owned(),
-        };
+    pub fn check(&self, c: &Checker) -> Result<(), crate::ConfigError> {
+        c.name(&self.experiment.name)?;
         let r = &self.ring;
-        if r.particles < 100 {
-            return Err(bad("ring.particles", r.particles.to_string(), "[100, ∞)"));
-        }
-        if !(r.width > 0.0 && r.width * r.truncation < r.radius) {
-            return Err(bad(
-                "ring.width",
-                r.width.to_string(),
-                "(0, radius/truncation)",
-            ));
-        }
-        if !(self.settling.years >= 0.0 && self.settling.years.is_finite()) {
-            return Err(bad(
-                "settling.years",
-                self.settling.years.to_string(),
-                "[0, ∞)",
-            ));
-        }
+        r.validate(c)?;
+        let s = &self.settling;
+        c.real(
+            "settling.years",
+            s.years,
+            (0.0..=MAX_DURATION_YEARS).contains(&s.years),
+            &format!("[0, {MAX_DURATION_YEARS}]"),
+        )?;
+        validate_gas(c, "settling", s.temperature, s.mean_molecular_weight)?;
+        validate_av(c, "settling.alpha", s.alpha, "settling.beta", s.beta)?;
+        c.switch("settling.switch", &s.switch)?;
         let inner_edge = r.radius - r.width * r.truncation;
-        let acc = self.settling.accretion_radius;
-        if !(acc >= 0.0 && acc < inner_edge) {
-            return Err(bad(
-                "settling.accretion_radius",
-                acc.to_string(),
-                &format!("[0, {inner_edge}) au (inside the ring's inner edge)"),
-            ));
+        c.real(
+            "settling.accretion_radius",
+            s.accretion_radius,
+            s.accretion_radius >= 0.0 && s.accretion_radius < inner_edge,
+            &format!("[0, {inner_edge}) au (inside the ring's inner edge)"),
+        )?;
+        let settle_span = if s.years > 0.0 {
+            s.years
+        } else {
+            MAX_DURATION_YEARS
+        };
+        self.numerics.validate(c, settle_span)?;
+        let z = &self.zone;
+        let far = 1e5;
+        c.each(
+            "zone.random_centre",
+            &z.random_centre,
+            |x| x.abs() <= far,
+            "each in [-1e5, 1e5] au",
+        )?;
+        c.each(
+            "zone.settled_centre",
+            &z.settled_centre,
+            |x| x.abs() <= far,
+            "each in [-1e5, 1e5] au",
+        )?;
+        c.real(
+            "zone.absolute_speed_kms",
+            z.absolute_speed_kms,
+            z.absolute_speed_kms > 0.0 && z.absolute_speed_kms < 100.0,
+            "(0, 100)",
+        )?;
+        c.real(
+            "zone.amplitude",
+            z.amplitude,
+            z.amplitude > 0.0 && z.amplitude < 1.0,
+            "(0, 1)",
+        )?;
+        let fewest = self
+            .robustness
+            .particles
+            .iter()
+            .copied()
+            .chain([r.particles])
+            .min()
+            .unwrap_or(r.particles);
+        c.count(
+            "zone.members",
+            z.members,
+            1,
+            fewest.saturating_sub(1).max(1),
+        )?;
+        c.switch("measure.nk", &SwitchConfig::Nk(self.measure.nk))?;
+        c.switch(
+            "measure.cullen_dehnen",
+            &SwitchConfig::CullenDehnen(self.measure.cullen_dehnen),
+        )?;
+        let rb = &self.robustness;
+        for (i, &n) in rb.particles.iter().enumerate() {
+            c.particles(&format!("robustness.particles[{i}]"), n)?;
         }
-        if !(self.zone.absolute_speed_kms > 0.0 && self.zone.absolute_speed_kms < 100.0) {
-            return Err(bad(
-                "zone.absolute_speed_kms",
-                self.zone.absolute_speed_kms.to_string(),
-                "(0, 100)",
-            ));
+        c.each(
+            "robustness.neighbours",
+            &rb.neighbours,
+            |n| (2.0..=1000.0).contains(&n),
+            "each in [2, 1000]",
+        )?;
+        c.each(
+            "robustness.amplitudes",
+            &rb.amplitudes,
+            |a| a > 0.0 && a < 1.0,
+            "each in (0, 1)",
+        )?;
+        c.each(
+            "robustness.epsilons",
+            &rb.epsilons,
+            |e| e > 0.0 && e < 1.0,
+            "each in (0, 1)",
+        )?;
+        for (key, len) in [
+            ("robustness.particles (length)", rb.particles.len()),
+            ("robustness.neighbours (length)", rb.neighbours.len()),
+            ("robustness.amplitudes (length)", rb.amplitudes.len()),
+            ("robustness.epsilons (length)", rb.epsilons.len()),
+        ] {
+            c.count(key, len, 0, 100)?;
         }
-        if !(self.zone.amplitude > 0.0 && self.zone.amplitude < 1.0) {
-            return Err(bad(
-                "zone.amplitude",
-                self.zone.amplitude.to_string(),
-                "(0, 1)",
-            ));
+        let ci = &self.scale.ci;
+        if let Some(n) = ci.particles {
+            c.particles("scale.ci.particles", n)?;
         }
-        if self.zone.members == 0 || self.zone.members >= r.particles {
-            return Err(bad(
-                "zone.members",
-                self.zone.members.to_string(),
-                "[1, particles)",
-            ));
+        if let Some(y) = ci.settle_years {
+            c.real(
+                "scale.ci.settle_years",
+                y,
+                (0.0..=MAX_DURATION_YEARS).contains(&y),
+                &format!("[0, {MAX_DURATION_YEARS}]"),
+            )?;
         }
-        self.settling
-            .switch
-            .validate()
-            .map_err(|e| bad("settling.switch", e.to_string(), "see message"))?;
-        SwitchConfig::Nk(self.measure.nk)
-            .validate()
-            .map_err(|e| bad("measure.nk", e.to_string(), "see message"))?;
-        SwitchConfig::CullenDehnen(self.measure.cullen_dehnen)
-            .validate()
-            .map_err(|e| bad("measure.cullen_dehnen", e.to_string(), "see message"))?;
-        for &a in &self.robustness.amplitudes {
-            if !(a > 0.0 && a < 1.0) {
-                return Err(bad(
-                    "robustness.amplitudes",
-                    a.to_string(),
-                    "each in (0, 1)",
-                ));
+        if let Some(list) = &ci.robustness_particles {
+            for (i, &n) in list.iter().enumerate() {
+                c.particles(&format!("scale.ci.robustness_particles[{i}]"), n)?;
             }
-        }
-        for &e in &self.robustness.epsilons {
-            if !(e > 0.0 && e < 1.0) {
-                return Err(bad("robustness.epsilons", e.to_string(), "each in (0, 1)"));
-            }
+            c.count("scale.ci.robustness_particles (length)", list.len(), 0, 100)?;
         }
         Ok(())
     }
@@ -586,18 +634,21 @@ impl SwitchValuesExperiment {
     }
 }
 
-/// Reads and validates a `switch_values` experiment.
+/// Reads and validates a `switch_values` experiment, at the paper's scale and at the CI scale.
 pub fn parse(
     text: &str,
     file: &std::path::Path,
 ) -> Result<SwitchValuesExperiment, crate::ConfigError> {
-    let exp: SwitchValuesExperiment =
-        toml::from_str(text).map_err(|e| crate::ConfigError::Parse {
-            file: file.to_owned(),
-            message: e.to_string(),
-        })?;
-    exp.validate(file)?;
-    Ok(exp)
+    crate::validate::parse_validated(text, file)
+}
+
+impl crate::validate::Validate for SwitchValuesExperiment {
+    fn validate(&self, c: &Checker) -> Result<(), crate::ConfigError> {
+        self.check(c)
+    }
+    fn at_ci_scale(&self) -> Self {
+        self.at_scale(crate::Scale::Ci)
+    }
 }
 
 fn summary_columns(rows: &[RegionSummary]) -> Vec<polars::prelude::Column> {

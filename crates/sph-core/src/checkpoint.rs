@@ -14,7 +14,8 @@
 //! arithmetic differs (the continuation would match neither version's uninterrupted run).
 //! Files of versions 1 and 2 predate the code digest; they are read on the parameters alone.
 //!
-//! Format: little-endian binary, a magic word, a version, D, N, then the fields. Files are
+//! Format: little-endian binary, a magic word, a version, D, N, then the fields, the magic
+//! word again and a CRC-32 of all that: a damaged file is refused, never resumed. Files are
 //! written to `<path>.tmp` and renamed, so a checkpoint on disk is always complete.
 
 use crate::gravity::{Body, PointMass};
@@ -28,8 +29,12 @@ use thiserror::Error;
 
 const MAGIC: &[u8; 8] = b"SPHAVCK1";
 /// Version 2 added the integrated bodies' state, version 3 the code digest, version 4 the
-/// time-step criterion counts; files of versions 1 to 3 are still read.
-const VERSION: u32 = 4;
+/// time-step criterion counts, version 5 the checksum; files of versions 1 to 4 are still
+/// read.
+const VERSION: u32 = 5;
+
+/// The first version whose files end with a CRC-32 (IEEE) of every byte before it.
+const FIRST_CHECKSUMMED: u32 = 5;
 
 /// What a checkpoint must match to be resumed.
 #[derive(Debug, Clone, Copy)]
@@ -348,6 +353,8 @@ impl<const D: usize> Simulation<D> {
         e.u64(links.len() as u64);
         links.iter().flatten().for_each(|&v| e.u32(v));
         e.0.extend_from_slice(MAGIC);
+        let checksum = crc32fast::hash(&e.0);
+        e.u32(checksum);
 
         let name = path.display().to_string();
         let io = |source| CheckpointError::Io {
@@ -393,6 +400,23 @@ impl<const D: usize> Simulation<D> {
                 "version {version}, dimension {dim}; expected 1 to {VERSION}, {D}"
             )));
         }
+        let data = if version >= FIRST_CHECKSUMMED {
+            let (body, tail) = data.split_at(data.len().saturating_sub(4).max(d.at));
+            let saved = tail
+                .try_into()
+                .map(u32::from_le_bytes)
+                .map_err(|_| bad("truncated: no checksum".into()))?;
+            let now = crc32fast::hash(body);
+            if saved != now {
+                return Err(bad(format!(
+                    "damaged: checksum {saved:08x} in the file, {now:08x} of its contents"
+                )));
+            }
+            body
+        } else {
+            &data[..]
+        };
+        let mut d = Dec { data, at: d.at };
         let n = d.u64().map_err(&bad)? as usize;
         if n == 0 || n.saturating_mul(8) > data.len() {
             return Err(bad(format!("particle count {n} does not fit the file")));

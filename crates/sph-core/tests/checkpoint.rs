@@ -202,6 +202,55 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     );
 }
 
+/// A checkpoint damaged anywhere (one flipped bit, or 4 KiB of 0xFF written over its middle)
+/// is refused by its checksum, and the error says so.
+#[test]
+fn a_damaged_checkpoint_is_refused() {
+    let (p, cfg, masses) = disc();
+    let mut sim =
+        Simulation::new(p, masses.clone(), cfg.clone(), Box::new(Memory::default())).unwrap();
+    sim.advance_block().unwrap();
+    let dir = std::env::temp_dir().join(format!("sph-av-ckpt-damaged-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.ckpt");
+    sim.write_checkpoint(&path, &key("disc", 7)).unwrap();
+    let good = std::fs::read(&path).unwrap();
+    assert!(good.len() > 3 * 4096, "the test needs a file over 12 KiB");
+    let mut flipped = good.clone();
+    flipped[good.len() / 3] ^= 0x10;
+    let mut overwritten = good.clone();
+    let mid = good.len() / 2;
+    overwritten[mid..mid + 4096].fill(0xFF);
+    for damaged in [flipped, overwritten] {
+        std::fs::write(&path, &damaged).unwrap();
+        let r = Simulation::resume(
+            &path,
+            &key("disc", 7),
+            masses.clone(),
+            cfg.clone(),
+            Box::new(Memory::default()),
+        );
+        match r {
+            Err(e @ CheckpointError::Format { .. }) => {
+                assert!(e.to_string().contains("damaged"), "{e}")
+            }
+            other => panic!("accepted or wrong error: {:?}", other.err()),
+        }
+    }
+    std::fs::write(&path, &good).unwrap();
+    assert!(
+        Simulation::resume(
+            &path,
+            &key("disc", 7),
+            masses,
+            cfg,
+            Box::new(Memory::default())
+        )
+        .is_ok()
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// A file of version 2 (before the code digest, timings and time-step criterion counts were
 /// recorded) is still resumed, on the parameters alone, and continues bit-identically: the
 /// same checkpoint with the version set to 2 and those fields taken out.
@@ -216,8 +265,10 @@ fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     let path = dir.join("run.ckpt");
     sim.write_checkpoint(&path, &key("disc", 7)).unwrap();
     let mut bytes = std::fs::read(&path).unwrap();
-    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 4);
+    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 5);
     bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
+    // Version 5's checksum goes too.
+    bytes.truncate(bytes.len() - 4);
     let at = 8 + 4 + 4 + 8 + 8 + "disc".len();
     assert_eq!(u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()), 7);
     bytes.drain(at..at + 8);

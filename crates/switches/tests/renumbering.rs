@@ -77,7 +77,7 @@ fn run(switch: &SwitchConfig, reorder: bool) -> (Vec<(Vector<2>, Vector<2>, f64)
 #[test]
 fn renumbering_particles_changes_only_round_off_for_every_switch() {
     let switches = [
-        SwitchConfig::None,
+        SwitchConfig::None {},
         SwitchConfig::Balsara(Default::default()),
         SwitchConfig::Tdv(TdvParams::default()),
         SwitchConfig::Nk(NkParams::default()),

@@ -115,7 +115,7 @@ fn shock_tube_density_converges_for_every_switch() {
     // d = 0.01 (in the periodic strip we measure 0.026-0.027 for every switch, 0.040 at
     // d = 0.02; 0.030 and 0.047 in the earlier open strip): we assert 0.04.
     let switches = [
-        SwitchConfig::None,
+        SwitchConfig::None {},
         SwitchConfig::Balsara(Default::default()),
         SwitchConfig::Tdv(TdvParams {
             initial_alpha: Some(1.0),
