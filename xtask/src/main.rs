@@ -239,6 +239,15 @@ fn run() -> anyhow::Result<()> {
                     opts.out = Some(out.join(stem));
                 }
                 run_one(f, &root, &opts)?;
+                if repro::runner::stop_requested() {
+                    // Ctrl-C came after this experiment's last block: it is complete.
+                    let rest = files.len() - 1 - files.iter().position(|g| g == f).unwrap_or(0);
+                    return Err(repro::runner::Stopped(format!(
+                        "{} had run its last block and was written completely; {rest} experiment(s) after it not run",
+                        f.display()
+                    ))
+                    .into());
+                }
             }
         }
         Command::Bench {
