@@ -312,7 +312,7 @@ pub struct PlanetCaseResult {
     pub mean_active_fraction: f64,
     pub resumed_from_years: Option<f64>,
     /// Wall time per engine phase (drift+predict, tree, density, neighbour lists,
-    /// gradients, switch, forces), seconds, since t = 0 across resumed sessions (checkpoints
+    /// gradients, switch, forces), seconds, since t = 0 across resumed runs (checkpoints
     /// carry it; one that did not leaves its part out).
     pub phase_seconds: [f64; 7],
     /// The particle updates since t = 0 that `phase_seconds` times.
@@ -892,7 +892,7 @@ pub fn markdown(
         for c in &n.wake_contrast {
             s.push_str(&format!(" {c:.3} |"));
         }
-        // The engine's time since t = 0 over every session of the case, and its rate; the
+        // The engine's time since t = 0 over every resumed part of the case, and its rate; the
         // active fraction of the blocks this process ran ("—" where it ran none).
         let engine_seconds: f64 = r.phase_seconds.iter().sum();
         let rate = if r.timed_updates == 0 {
@@ -925,7 +925,7 @@ pub fn markdown(
                 .unwrap_or_default()
         ));
     }
-    s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: from the inner edge of the trough inside the orbit to the outer edge of the trough outside it (troughs: runs of bins with Σ/Σ₀ < 1/2 that begin within 2 R_H of the orbit; the co-orbital bins between them count as gap whatever their Σ). Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake). Engine time: the seconds the engine spent stepping the case since t = 0, summed over the sessions that resumed it (a part resumed from a checkpoint that kept no timings is left out, and updates/s is over the timed updates); mean active fraction: of the blocks this process ran.\n");
+    s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: from the inner edge of the trough inside the orbit to the outer edge of the trough outside it (troughs: runs of bins with Σ/Σ₀ < 1/2 that begin within 2 R_H of the orbit; the co-orbital bins between them count as gap whatever their Σ). Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake). Engine time: the seconds the engine spent stepping the case since t = 0, summed over the runs that resumed it (a part resumed from a checkpoint that kept no timings is left out, and updates/s is over the timed updates); mean active fraction: of the blocks this process ran.\n");
     s
 }
 

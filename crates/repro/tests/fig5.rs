@@ -51,7 +51,7 @@ fn an_interrupted_and_resumed_run_is_bit_identical() {
             whole.accreted_planet.to_bits(),
             resumed.accreted_planet.to_bits()
         );
-        // The timings span both sessions: every update since t = 0 is timed (the
+        // The timings span both parts of the run: every update since t = 0 is timed (the
         // uninterrupted run's steps and its initial computation of every particle), though
         // this process took only those after the resume.
         assert_eq!(resumed.timed_updates, whole.timed_updates);

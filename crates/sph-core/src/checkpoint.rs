@@ -3,7 +3,7 @@
 //!
 //! What is saved: every particle field, each particle's block level, step start and
 //! half-step velocity, the integer clock, the work counters and the time spent in each
-//! phase (so that a run's speed is known across sessions), the accreted gas, each
+//! phase (so that a run's speed is known across resumes), the accreted gas, each
 //! integrated body's mass and state, the switch's
 //! own state, and the neighbour tree's topology (its boxes are recomputed from the positions:
 //! the order in which neighbour sums run, and so their round-off, is the tree's). The engine

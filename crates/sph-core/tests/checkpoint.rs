@@ -137,7 +137,7 @@ fn a_resumed_run_is_bit_identical_to_an_uninterrupted_one() {
     )
     .unwrap();
     assert_same(&first, &resumed);
-    // The timings travel with the state: a run's speed is known across sessions.
+    // The timings travel with the state: a run's speed is known across resumes.
     assert_eq!(
         first.stats().phase_seconds.as_array(),
         resumed.stats().phase_seconds.as_array()
