@@ -18,6 +18,7 @@ pub mod report;
 pub mod ring_spreading;
 pub mod rng;
 pub mod runner;
+pub mod snapshot;
 
 pub use config::{ConfigError, Scale};
 pub mod switch_map;

@@ -209,6 +209,8 @@ pub struct PeriodicityRun {
     pub wall_seconds: f64,
     pub particle_updates: u64,
     pub accreted: usize,
+    /// Every particle at the end (written as `snapshots/N<particles>.parquet`).
+    pub final_snapshot: crate::snapshot::ParticleSnapshot,
 }
 
 fn engine_config(exp: &PeriodicityExperiment) -> SimulationConfig {
@@ -360,6 +362,7 @@ pub fn run_one(
         wall_seconds,
         particle_updates: sim.stats().particle_updates,
         accreted: sim.accreted()[0].particles,
+        final_snapshot: crate::snapshot::ParticleSnapshot::of(&sim),
     })
 }
 
@@ -647,6 +650,12 @@ pub fn repro(
     })?;
     let runs = runs?;
     let total = start.elapsed().as_secs_f64();
+    for r in &runs {
+        r.final_snapshot.write(
+            &out.join("snapshots")
+                .join(format!("N{}.parquet", r.particles)),
+        )?;
+    }
     crate::report::write_frame(&mut periods_frame(&runs)?, &out, "periods")?;
     let md = periods_markdown(&exp, &runs, opts.scale);
     std::fs::write(out.join("periods.md"), &md)?;

@@ -332,29 +332,6 @@ pub struct Interrupted {
     pub checkpoint: String,
 }
 
-/// Writes a particle snapshot with the column names SPH tools expect.
-fn write_snapshot(sim: &Simulation<2>, path: &Path) -> anyhow::Result<()> {
-    let p = &sim.particles;
-    let col = |name: &str, f: &dyn Fn(usize) -> f64| {
-        Column::new(name.into(), (0..p.len()).map(f).collect::<Vec<f64>>())
-    };
-    let mut frame = DataFrame::new_infer_height(vec![
-        Column::new("id".into(), p.id.clone()),
-        col("x", &|i| p.position[i][0]),
-        col("y", &|i| p.position[i][1]),
-        col("vx", &|i| p.velocity[i][0]),
-        col("vy", &|i| p.velocity[i][1]),
-        col("h", &|i| p.smoothing_length[i]),
-        col("rho", &|i| p.density[i]),
-        col("m", &|i| p.mass[i]),
-        col("av_multiplier", &|i| p.av_multiplier[i]),
-    ])?;
-    let tmp = path.with_extension("tmp");
-    ParquetWriter::new(std::fs::File::create(&tmp)?).finish(&mut frame)?;
-    std::fs::rename(&tmp, path)?;
-    Ok(())
-}
-
 /// Runs (or resumes) one case. `stop_after_blocks` interrupts the run after that many blocks
 /// of this call, as Ctrl-C would (for tests).
 pub fn run_case(
@@ -426,14 +403,11 @@ pub fn run_case(
         active_fraction_sum += (s.particle_updates - before.particle_updates) as f64 / (sub * n);
         this_call += 1;
         if b % snap_every == 0 || b == blocks {
-            write_snapshot(
-                &sim,
-                &snap_dir.join(format!(
-                    "{}_t{:06.1}yr.parquet",
-                    crate::validate::file_label(&case.label),
-                    b as f64 * dt
-                )),
-            )?;
+            crate::snapshot::ParticleSnapshot::of(&sim).write(&snap_dir.join(format!(
+                "{}_t{:06.1}yr.parquet",
+                crate::validate::file_label(&case.label),
+                b as f64 * dt
+            )))?;
         }
         let stop = runner::stop_requested() || stop_after_blocks == Some(this_call);
         if b % ck_every == 0 || b == blocks || stop {

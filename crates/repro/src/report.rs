@@ -209,6 +209,7 @@ pub fn run_ring_file(
             Err(other) => return Err(other),
         },
     };
+    ring_spreading::write_snapshots(&results, &out.join("snapshots"))?;
     Ok((
         exp,
         results,
@@ -245,6 +246,7 @@ fn write_stopped(
             stopped.join(", ")
         )));
     }
+    ring_spreading::write_snapshots(&rows, &out.join("snapshots"))?;
     let mut record = run_record(file, root, opts, exp, seed, threads, total, &rows)?;
     record.resumed_cases = kept.iter().map(|r| r.label.clone()).collect();
     record.write(out)?;
@@ -254,11 +256,11 @@ fn write_stopped(
             out,
             "alignment_timeseries",
         )?;
-        "run.toml, alignment_timeseries.csv/.parquet"
+        "run.toml, alignment_timeseries.csv/.parquet, snapshots/"
     } else {
         write_frame(&mut ring_frame(&rows)?, out, &exp.experiment.name)?;
         write_frame(&mut ring_time_series(&rows)?, out, "timeseries")?;
-        "run.toml, the table's .csv/.parquet and timeseries.csv/.parquet (no markdown, no figures)"
+        "run.toml, the table's .csv/.parquet, timeseries.csv/.parquet and snapshots/ (no markdown, no figures)"
     };
     let next = if exp.experiment.kind == "alignments" {
         "; `--resume` keeps them and runs the rest"

@@ -47,6 +47,9 @@ pub struct RingCaseResult {
     pub final_smoothing_length: Vec<f64>,
     /// +1 for an anticlockwise ring, −1 for a clockwise one (from its angular momentum).
     pub rotation_sense: f64,
+    /// Every particle at the end (written as `snapshots/<label>.parquet`); none for a case
+    /// read back from an earlier run's tables.
+    pub final_snapshot: Option<Arc<crate::snapshot::ParticleSnapshot>>,
 }
 
 /// Both readings of the alignment measurement (Sect. 6.2) on a snapshot.
@@ -182,6 +185,7 @@ pub fn run_case(
         final_position: sim.particles.position.clone(),
         final_smoothing_length: sim.particles.smoothing_length.clone(),
         rotation_sense: sense,
+        final_snapshot: Some(Arc::new(crate::snapshot::ParticleSnapshot::of(&sim))),
     })
 }
 
@@ -225,6 +229,7 @@ pub fn read_back_result(
         final_position: Vec::new(),
         final_smoothing_length: Vec::new(),
         rotation_sense: f64::NAN,
+        final_snapshot: None,
     }
 }
 
@@ -259,6 +264,17 @@ fn cache_key(exp: &RingExperiment, case: &Case, seed: u64) -> String {
         unlabelled,
         simulation_config(exp, case),
     )
+}
+
+/// Writes the final snapshot of every case that has one to `dir/<label>.parquet` (labels
+/// as file names, [`crate::validate::file_label`]).
+pub fn write_snapshots(results: &[RingCaseResult], dir: &std::path::Path) -> anyhow::Result<()> {
+    for r in results {
+        if let Some(snap) = &r.final_snapshot {
+            snap.write(&dir.join(format!("{}.parquet", crate::validate::file_label(&r.label))))?;
+        }
+    }
+    Ok(())
 }
 
 /// A case that Ctrl-C stopped at the block boundary after `years`.

@@ -245,6 +245,16 @@ pub fn repro(file: &Path, root: &Path, opts: &crate::runner::RunOptions) -> anyh
             (settle(&v, &random, &bar)?.0, v.zone.settled_centre)
         };
         let mut lines = String::new();
+        crate::switch_values::ring_snapshot(&v, &snap)?.write(&out.join("snapshots").join(
+            format!(
+                "{}.parquet",
+                if fig.which == "fig1" {
+                    "random"
+                } else {
+                    "settled"
+                }
+            ),
+        ))?;
         let (c, members) = zone_members(&snap.0, centre_point, v.zone.members);
         let readings = [
             (

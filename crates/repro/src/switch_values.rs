@@ -191,15 +191,16 @@ pub fn add_convergence(
     }
 }
 
-/// Measures every switch on the snapshot (positions, velocities, masses).
-pub fn measure(
+/// The snapshot (positions, velocities, masses) with its h, ρ and gradients computed, as
+/// the switch values are measured on it.
+fn measuring_simulation(
     exp: &SwitchValuesExperiment,
     neighbours: f64,
     position: Vec<Vector<2>>,
     velocity: Vec<Vector<2>>,
     mass: Vec<f64>,
     h_guess: f64,
-) -> anyhow::Result<SwitchValues> {
+) -> anyhow::Result<Simulation<2>> {
     let p = Particles::new(position, velocity, mass, h_guess)?;
     let mut sim = Simulation::new(
         p,
@@ -210,6 +211,32 @@ pub fn measure(
     // A second pass so that the acceleration gradients (Cullen-Dehnen's d(∇·v)/dt) use the
     // snapshot's own accelerations.
     sim.refresh()?;
+    Ok(sim)
+}
+
+/// The particle snapshot of a ring (positions, velocities, masses) with the h and ρ the
+/// switch values are measured with.
+pub fn ring_snapshot(
+    exp: &SwitchValuesExperiment,
+    snap: &(Vec<Vector<2>>, Vec<Vector<2>>, Vec<f64>),
+) -> anyhow::Result<crate::snapshot::ParticleSnapshot> {
+    let (pos, vel, mass) = snap;
+    let nb = exp.numerics.neighbours;
+    let h0 = crate::ic::ring_initial_h(&exp.ring, nb, mass[0]);
+    let sim = measuring_simulation(exp, nb, pos.clone(), vel.clone(), mass.clone(), h0)?;
+    Ok(crate::snapshot::ParticleSnapshot::of(&sim))
+}
+
+/// Measures every switch on the snapshot (positions, velocities, masses).
+pub fn measure(
+    exp: &SwitchValuesExperiment,
+    neighbours: f64,
+    position: Vec<Vector<2>>,
+    velocity: Vec<Vector<2>>,
+    mass: Vec<f64>,
+    h_guess: f64,
+) -> anyhow::Result<SwitchValues> {
+    let sim = measuring_simulation(exp, neighbours, position, velocity, mass, h_guess)?;
     let ctx = sim.switch_context();
     let p = ctx.particles;
     let n = p.len();
@@ -298,6 +325,8 @@ pub struct SwitchValuesResult {
     pub settle_wall_seconds: f64,
     /// Particles the star accreted while the ring settled.
     pub settle_accreted: usize,
+    /// The random and the settled ring (written as `snapshots/<name>.parquet`).
+    pub snapshots: Vec<(String, crate::snapshot::ParticleSnapshot)>,
 }
 
 type Snapshot = (Vec<Vector<2>>, Vec<Vector<2>>, Vec<f64>);
@@ -482,11 +511,16 @@ pub fn run(
             robustness.push(robust_row("epsilon", disc, eps, &v, &inside));
         }
     }
+    let snapshots = vec![
+        ("random".to_owned(), ring_snapshot(exp, &random)?),
+        ("settled".to_owned(), ring_snapshot(exp, &settled)?),
+    ];
     Ok(SwitchValuesResult {
         regions,
         robustness,
         settle_wall_seconds,
         settle_accreted,
+        snapshots,
     })
 }
 
@@ -832,6 +866,9 @@ pub fn repro(
     crate::report::write_frame(&mut frame, &out, &exp.experiment.name)?;
     let mut rob = robustness_frame(&res.robustness)?;
     crate::report::write_frame(&mut rob, &out, "robustness")?;
+    for (name, snap) in &res.snapshots {
+        snap.write(&out.join("snapshots").join(format!("{name}.parquet")))?;
+    }
     let md = markdown(&exp, &res, opts.scale);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     let record = toml::toml! {

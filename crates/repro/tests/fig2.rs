@@ -6,6 +6,8 @@ use repro::report::significant;
 use repro::runner::RunOptions;
 use std::path::{Path, PathBuf};
 
+mod common;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -35,6 +37,9 @@ fn fig2_at_ci_scale() {
         let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|_| panic!("{f} was not written"));
         assert!(meta.len() > 100, "{f} is nearly empty");
     }
+    // The final disc at both particle numbers (the star accretes from the inner edge).
+    common::assert_snapshot(&out.join("snapshots/N3000.parquet"), 2000..=3000);
+    common::assert_snapshot(&out.join("snapshots/N1500.parquet"), 1000..=1500);
     assert!(md.contains("| 1–2 |"));
     assert_eq!(runs.len(), 2);
     for run in &runs {

@@ -5,6 +5,8 @@ use repro::Scale;
 use repro::planet_disc::{Interrupted, PlanetExperiment, run_case};
 use std::path::{Path, PathBuf};
 
+mod common;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -117,6 +119,10 @@ fn fig5_at_ci_scale() {
         let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|_| panic!("{f} was not written"));
         assert!(meta.len() > 100, "{f} is nearly empty");
     }
+    // Each case's snapshots at the file's cadence and at the end.
+    let snapshots = std::fs::read_dir(out.join("snapshots")).unwrap().count();
+    assert!(snapshots >= 3, "{snapshots} snapshots");
+    common::assert_snapshots(&out.join("snapshots"), snapshots, 5000..=6000);
     assert!(std::fs::metadata(out.join("fig5.svg")).unwrap().len() < 4_000_000);
     assert!(md.contains("| NK |"));
     let text = std::fs::read_to_string(root().join("experiments/fig5.toml")).unwrap();

@@ -7,6 +7,8 @@ use repro::switch_values::{add_convergence, repro, zone_members};
 use sph_core::Vector;
 use std::path::{Path, PathBuf};
 
+mod common;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -64,6 +66,8 @@ fn table1_at_ci_scale() {
     ] {
         assert!(out.join(f).exists(), "{f} was not written");
     }
+    // The random ring and the settled one (the star may take a few of its tail).
+    common::assert_snapshots(&out.join("snapshots"), 2, 3900..=4000);
     let region = |disc: &str, region: &str| {
         res.regions
             .iter()
@@ -130,6 +134,7 @@ fn figures_1_and_4_at_ci_scale() {
             let len = std::fs::metadata(out.join(f)).map(|m| m.len()).unwrap_or(0);
             assert!(len > 1000, "{name}: {f} missing or empty");
         }
+        common::assert_snapshots(&out.join("snapshots"), 1, 3900..=4000);
         let _ = std::fs::remove_dir_all(&out);
     }
 }

@@ -8,6 +8,8 @@ use repro::ring_spreading::run_case;
 use repro::runner::{RunOptions, with_threads};
 use std::path::{Path, PathBuf};
 
+mod common;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -43,6 +45,8 @@ fn table2_at_ci_scale() {
         let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|_| panic!("{f} was not written"));
         assert!(meta.len() > 100, "{f} is nearly empty");
     }
+    // One snapshot per case, every particle (the ring accretes none).
+    common::assert_snapshots(&out.join("snapshots"), 10, 4000..=4000);
     let r = &outcome.results;
     let find = |alpha: f64, switch: &str| {
         r.iter()

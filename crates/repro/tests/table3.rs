@@ -7,6 +7,8 @@ use repro::report::significant;
 use repro::runner::RunOptions;
 use std::path::{Path, PathBuf};
 
+mod common;
+
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
@@ -48,6 +50,7 @@ fn table3_at_ci_scale() {
         let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|_| panic!("{f} was not written"));
         assert!(meta.len() > 100, "{f} is nearly empty");
     }
+    common::assert_snapshots(&out.join("snapshots"), 16, 4000..=4000);
     assert!(md.contains("| 1.0 | yes | NK |"));
     let file = std::fs::File::open(out.join("table3.parquet")).unwrap();
     use polars::prelude::SerReader;

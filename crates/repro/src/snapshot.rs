@@ -1,0 +1,108 @@
+//! Particle snapshots as Parquet, in the column names the field's Python tools read.
+//!
+//! Columns: `id`, `x`, `y` (and `z` in 3D), `vx`, `vy` (`vz`), `h`, `rho`, `m` (sarracen's
+//! `SarracenDataFrame` recognises x, y, z, vx, vy, vz, h, m, rho), and `av_multiplier`, the
+//! particle's AV multiplier f_i (α_i = f_i α). Units are the engine's code units, written
+//! into the file's key-value metadata (`units`, `time_years`, `dimensions`, `kernel`,
+//! `hfact`) and stated in README: lengths in au, masses in M_sun, G = 1, so velocities are in
+//! units of 29.78 km/s and the time unit is 1 yr / 2π. Snapshots are not committed.
+
+use anyhow::Context;
+use polars::prelude::*;
+use sph_core::{Simulation, units};
+use std::path::Path;
+
+/// The code units, as the metadata states them.
+pub const UNITS: &str = "code units: length au, mass M_sun, G = 1; velocity unit 29.78 km/s (au per yr/2pi); density M_sun/au^D";
+
+/// One state of the particles, ready to write.
+#[derive(Debug, Clone)]
+pub struct ParticleSnapshot {
+    pub dimensions: usize,
+    pub time_years: f64,
+    /// "cubic_spline", ... (the engine's kernel, support 2h).
+    pub kernel: String,
+    /// h / (m/ρ)^(1/D) that the neighbour number implies, for tools that compute h from ρ.
+    pub hfact: f64,
+    pub id: Vec<u32>,
+    /// One column per dimension.
+    pub position: Vec<Vec<f64>>,
+    pub velocity: Vec<Vec<f64>>,
+    pub smoothing_length: Vec<f64>,
+    pub density: Vec<f64>,
+    pub mass: Vec<f64>,
+    pub av_multiplier: Vec<f64>,
+}
+
+impl ParticleSnapshot {
+    /// The simulation's particles now.
+    pub fn of<const D: usize>(sim: &Simulation<D>) -> Self {
+        let p = &sim.particles;
+        let column = |f: &dyn Fn(usize) -> f64| (0..p.len()).map(f).collect::<Vec<f64>>();
+        let hfact = if p.len() == 0 {
+            0.0
+        } else {
+            p.smoothing_length[0] / (p.mass[0] / p.density[0]).powf(1.0 / D as f64)
+        };
+        Self {
+            dimensions: D,
+            time_years: units::code_to_years(sim.time()),
+            kernel: format!("{:?}", sim.config().kernel),
+            hfact,
+            id: p.id.clone(),
+            position: (0..D).map(|k| column(&|i| p.position[i][k])).collect(),
+            velocity: (0..D).map(|k| column(&|i| p.velocity[i][k])).collect(),
+            smoothing_length: p.smoothing_length.clone(),
+            density: p.density.clone(),
+            mass: p.mass.clone(),
+            av_multiplier: p.av_multiplier.clone(),
+        }
+    }
+
+    /// The snapshot as a frame with the columns named above.
+    pub fn frame(&self) -> PolarsResult<DataFrame> {
+        const AXES: [&str; 3] = ["x", "y", "z"];
+        const VELOCITIES: [&str; 3] = ["vx", "vy", "vz"];
+        let mut columns = vec![Column::new("id".into(), self.id.clone())];
+        for (k, c) in self.position.iter().enumerate() {
+            columns.push(Column::new(AXES[k].into(), c.clone()));
+        }
+        for (k, c) in self.velocity.iter().enumerate() {
+            columns.push(Column::new(VELOCITIES[k].into(), c.clone()));
+        }
+        columns.push(Column::new("h".into(), self.smoothing_length.clone()));
+        columns.push(Column::new("rho".into(), self.density.clone()));
+        columns.push(Column::new("m".into(), self.mass.clone()));
+        columns.push(Column::new(
+            "av_multiplier".into(),
+            self.av_multiplier.clone(),
+        ));
+        DataFrame::new_infer_height(columns)
+    }
+
+    /// Writes the snapshot to `path` (through `<path>.tmp` and a rename, so that a file on
+    /// disk is always whole), with the units and the time in its metadata.
+    pub fn write(&self, path: &Path) -> anyhow::Result<()> {
+        let mut frame = self.frame()?;
+        let metadata = KeyValueMetadata::from_static(vec![
+            ("units".into(), UNITS.into()),
+            ("time_years".into(), format!("{}", self.time_years)),
+            ("dimensions".into(), self.dimensions.to_string()),
+            ("kernel".into(), self.kernel.clone()),
+            ("hfact".into(), format!("{}", self.hfact)),
+            ("writer".into(), "sph-av".into()),
+        ]);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+        }
+        let tmp = path.with_extension("tmp");
+        let file =
+            std::fs::File::create(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
+        ParquetWriter::new(file)
+            .with_key_value_metadata(Some(metadata))
+            .finish(&mut frame)
+            .map_err(|e| anyhow::anyhow!("writing {}: {e}", tmp.display()))?;
+        std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+        Ok(())
+    }
+}
