@@ -39,7 +39,7 @@ impl ParticleSnapshot {
     pub fn of<const D: usize>(sim: &Simulation<D>) -> Self {
         let p = &sim.particles;
         let column = |f: &dyn Fn(usize) -> f64| (0..p.len()).map(f).collect::<Vec<f64>>();
-        let hfact = if p.len() == 0 {
+        let hfact = if p.is_empty() {
             0.0
         } else {
             p.smoothing_length[0] / (p.mass[0] / p.density[0]).powf(1.0 / D as f64)
