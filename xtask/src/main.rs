@@ -5,7 +5,8 @@
 //!   is named) without running them;
 //! - `cargo xtask repro NAME...|all [--scale ci|paper] [--threads N] [--seed S] [--out DIR]
 //!   [--case LABEL]... [--resume [--merge DIR]...]`;
-//! - `cargo xtask bench [--threads N] [--repeat N]`: engine throughput.
+//! - `cargo xtask bench [--threads N] [--repeat N]`: engine throughput;
+//! - `cargo xtask profile SNAPSHOT --r-min A --r-max B --bins N`: Σ(R) of a snapshot, CSV.
 
 mod bench;
 
@@ -65,6 +66,21 @@ enum Command {
         /// run of the same file, scale and seed (repeat for several).
         #[arg(long = "merge", requires = "resume")]
         merge_from: Vec<PathBuf>,
+    },
+    /// The surface-density profile Σ(R) of a 2D particle snapshot (Parquet with x, y, m),
+    /// as the experiments compute it: the mass in each of `bins` equal annuli over its area.
+    /// Prints CSV: r_inner, r_outer (au), sigma (M_sun/au²).
+    Profile {
+        snapshot: PathBuf,
+        /// Inner edge of the first annulus (au), ≥ 0.
+        #[arg(long)]
+        r_min: f64,
+        /// Outer edge of the last annulus (au), > r_min.
+        #[arg(long)]
+        r_max: f64,
+        /// Number of annuli, 1 to 100000.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        bins: u32,
     },
     /// Measure particle updates and neighbour interactions per second.
     Bench {
@@ -248,6 +264,28 @@ fn run() -> anyhow::Result<()> {
                     ))
                     .into());
                 }
+            }
+        }
+        Command::Profile {
+            snapshot,
+            r_min,
+            r_max,
+            bins,
+        } => {
+            if !(r_min.is_finite() && r_max.is_finite() && r_min >= 0.0 && r_min < r_max) {
+                bail!("--r-min {r_min} --r-max {r_max}: allowed 0 ≤ r_min < r_max, both finite");
+            }
+            let (position, mass) = repro::snapshot::read_positions_and_masses(&snapshot)?;
+            let p = diagnostics::profile::surface_density(
+                &position,
+                &mass,
+                r_min,
+                r_max,
+                bins as usize,
+            );
+            println!("r_inner,r_outer,sigma");
+            for (k, s) in p.sigma.iter().enumerate() {
+                println!("{:e},{:e},{:e}", p.edges[k], p.edges[k + 1], s);
             }
         }
         Command::Bench {

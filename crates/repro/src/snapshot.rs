@@ -106,3 +106,42 @@ impl ParticleSnapshot {
         Ok(())
     }
 }
+
+/// Reads the positions (x, y) and masses (m) of a 2D snapshot written by
+/// [`ParticleSnapshot::write`] (or any Parquet file with those columns).
+pub fn read_positions_and_masses(
+    path: &Path,
+) -> anyhow::Result<(Vec<sph_core::Vector<2>>, Vec<f64>)> {
+    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let frame = ParquetReader::new(file)
+        .finish()
+        .map_err(|e| anyhow::anyhow!("{}: not a Parquet snapshot: {e}", path.display()))?;
+    let column = |name: &str| -> anyhow::Result<Vec<f64>> {
+        let c = frame
+            .column(name)
+            .map_err(|_| anyhow::anyhow!("{}: no column `{name}`", path.display()))?;
+        let values = c
+            .f64()
+            .map_err(|_| anyhow::anyhow!("{}: column `{name}` is not f64", path.display()))?;
+        values
+            .iter()
+            .map(|v| v.filter(|v| v.is_finite()))
+            .collect::<Option<Vec<f64>>>()
+            .ok_or_else(|| {
+                anyhow::anyhow!(
+                    "{}: column `{name}` has a missing or non-finite value",
+                    path.display()
+                )
+            })
+    };
+    if frame.column("z").is_ok() {
+        anyhow::bail!("{}: a 3D snapshot; this reads 2D ones", path.display());
+    }
+    let (x, y, m) = (column("x")?, column("y")?, column("m")?);
+    let position = x
+        .iter()
+        .zip(&y)
+        .map(|(&x, &y)| sph_core::Vector::<2>::new(x, y))
+        .collect();
+    Ok((position, m))
+}
