@@ -156,6 +156,7 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
         "b_periodicity" => repro::periodicity::repro(file, root, opts)?.0,
         "planet_disc" => repro::planet_disc::repro(file, root, opts)?.0,
         "alignment_map" => repro::alignments::repro_map(file, root, opts)?,
+        "resolution_study" => repro::resolution::repro(file, root, opts)?,
         other => bail!(
             "{}: experiment kind `{other}` has no runner yet",
             file.display()

@@ -15,6 +15,7 @@ pub mod periodicity;
 pub mod planet_disc;
 pub mod plots;
 pub mod report;
+pub mod resolution;
 pub mod ring_spreading;
 pub mod rng;
 pub mod runner;

@@ -309,6 +309,9 @@ pub struct PlanetCaseResult {
     pub wall_seconds: f64,
     pub particle_updates: u64,
     pub substeps: u64,
+    /// Particle updates and substeps since t = 0, across resumed runs.
+    pub total_particle_updates: u64,
+    pub total_substeps: u64,
     pub mean_active_fraction: f64,
     pub resumed_from_years: Option<f64>,
     /// Wall time per engine phase (drift+predict, tree, density, neighbour lists,
@@ -445,6 +448,8 @@ pub fn run_case(
         wall_seconds: start.elapsed().as_secs_f64(),
         particle_updates: sim.stats().particle_updates - updates0,
         substeps: sim.stats().substeps - substeps0,
+        total_particle_updates: sim.stats().particle_updates,
+        total_substeps: sim.stats().substeps,
         mean_active_fraction: active_fraction_sum / this_call.max(1) as f64,
         resumed_from_years,
         phase_seconds: sim.stats().phase_seconds.as_array(),
@@ -1042,10 +1047,42 @@ pub fn repro(
             "wall_time_s".into(),
             results.iter().map(|r| r.wall_seconds).collect::<Vec<_>>(),
         ),
+        Column::new(
+            "particles".into(),
+            vec![exp.disc.particles as u64; results.len()],
+        ),
+        Column::new(
+            "particle_updates".into(),
+            results
+                .iter()
+                .map(|r| r.total_particle_updates)
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "substeps".into(),
+            results.iter().map(|r| r.total_substeps).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "updates_per_particle_year".into(),
+            results
+                .iter()
+                .map(|r| {
+                    r.total_particle_updates as f64
+                        / (exp.disc.particles as f64 * exp.physics.duration_years)
+                })
+                .collect::<Vec<_>>(),
+        ),
     ])?;
+    for (k, radius) in exp.output.wake_radii.iter().enumerate() {
+        frame.with_column(Column::new(
+            format!("wake_contrast_{radius}au").into(),
+            nums.iter().map(|n| n.wake_contrast[k]).collect::<Vec<_>>(),
+        ))?;
+    }
     crate::report::write_frame(&mut frame, &out, &exp.experiment.name)?;
     let record = toml::toml! {
         experiment = (exp.experiment.name.clone())
+        scale = (match opts.scale { Scale::Ci => "ci", Scale::Paper => "paper" })
         seed = (seed as i64)
         threads = (threads as i64)
         git_commit = (runner::git_commit())

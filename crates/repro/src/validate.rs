@@ -385,6 +385,10 @@ pub fn check_text(text: &str, file: &Path) -> Result<Checked, ConfigError> {
             crate::periodicity::PeriodicityExperiment::parse(text, file)?;
             None
         }
+        "resolution_study" => {
+            crate::resolution::parse(text, file)?;
+            None
+        }
         "planet_disc" => Some(
             crate::planet_disc::PlanetExperiment::parse(text, file)?
                 .cases
@@ -414,6 +418,7 @@ pub const KINDS: &[&str] = &[
     "switch_map",
     "b_periodicity",
     "planet_disc",
+    "resolution_study",
 ];
 
 /// The output folder exists (it is created) and takes a file: checked before any run starts,

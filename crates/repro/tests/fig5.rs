@@ -1,6 +1,7 @@
 //! Figure 5 at a tiny scale: a run interrupted after some blocks and resumed from its
 //! checkpoint ends bit-identical to an uninterrupted run, and the outputs are written.
 
+use polars::prelude::SerReader;
 use repro::Scale;
 use repro::planet_disc::{Interrupted, PlanetExperiment, run_case};
 use std::path::{Path, PathBuf};
@@ -118,6 +119,22 @@ fn fig5_at_ci_scale() {
     ] {
         let meta = std::fs::metadata(out.join(f)).unwrap_or_else(|_| panic!("{f} was not written"));
         assert!(meta.len() > 100, "{f} is nearly empty");
+    }
+    // The table carries what the resolution study reads.
+    let table =
+        polars::prelude::ParquetReader::new(std::fs::File::open(out.join("fig5.parquet")).unwrap())
+            .finish()
+            .unwrap();
+    for column in [
+        "particles",
+        "particle_updates",
+        "updates_per_particle_year",
+        "wake_contrast_8.5au",
+    ] {
+        assert!(
+            table.column(column).is_ok(),
+            "fig5.parquet has no `{column}`"
+        );
     }
     // Each case's snapshots at the file's cadence and at the end.
     let snapshots = std::fs::read_dir(out.join("snapshots")).unwrap().count();

@@ -1,0 +1,100 @@
+//! The resolution study on member tables made by hand, with answers known in advance, and
+//! on the columns the planet-disc kind really writes (at CI scale).
+
+use polars::prelude::*;
+use repro::Scale;
+use repro::runner::RunOptions;
+use std::path::{Path, PathBuf};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// A member folder as `repro` writes it: run.toml with its scale, and the table.
+fn member(dir: &Path, name: &str, particles: u64, gap_b: f64, gap_nk: f64, scale: &str) {
+    let d = dir.join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("run.toml"), format!("scale = \"{scale}\"\n")).unwrap();
+    let mut frame = df!(
+        "case" => ["B", "NK"],
+        "gap_depth" => [gap_b, gap_nk],
+        "gap_width_au" => [3.5, 3.5],
+        "mean_multiplier_away" => [0.27, 0.06],
+        "mean_multiplier_wake" => [0.30, 0.12],
+        "particles" => [particles, particles],
+        "updates_per_particle_year" => [30.0, 25.0],
+        "wake_contrast_9au" => [3.0, 3.2],
+    )
+    .unwrap();
+    ParquetWriter::new(std::fs::File::create(d.join(format!("{name}.parquet"))).unwrap())
+        .finish(&mut frame)
+        .unwrap();
+}
+
+fn study(dir: &Path, members: &[&str]) -> PathBuf {
+    let file = dir.join("study.toml");
+    let list: Vec<String> = members.iter().map(|m| format!("{m:?}")).collect();
+    std::fs::write(
+        &file,
+        format!(
+            "[experiment]\nname = \"study\"\ndescription = \"test\"\nkind = \"resolution_study\"\nseed = 1\n[study]\nmembers = [{}]\nresults = {:?}\ncompare = [\"B\", \"NK\"]\n",
+            list.join(", "),
+            dir.display().to_string()
+        ),
+    )
+    .unwrap();
+    file
+}
+
+#[test]
+fn the_study_tabulates_the_members_and_follows_the_sign_of_b_minus_nk() {
+    let dir = std::env::temp_dir().join(format!("sph-av-test-resolution-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    // Gap depth B − NK: −0.02, −0.01, −0.005 (keeps its sign); wake contrast −0.2 at every N.
+    member(&dir, "n1", 1000, 0.50, 0.52, "paper");
+    member(&dir, "n2", 2000, 0.49, 0.50, "paper");
+    member(&dir, "n4", 4000, 0.48, 0.485, "paper");
+    let opts = RunOptions {
+        scale: Scale::Paper,
+        out: Some(dir.join("out")),
+        progress: false,
+        ..Default::default()
+    };
+    let md = repro::resolution::repro(&study(&dir, &["n1", "n2", "n4"]), &root(), &opts).unwrap();
+    assert!(
+        md.contains("| quantity | case | N = 1000 (n1) | N = 2000 (n2) | N = 4000 (n4) |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| gap depth Σ/Σ₀ at R_p | B | 0.5000 | 0.4900 | 0.4800 |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("| wake contrast at 9 au | NK | 3.2000 | 3.2000 | 3.2000 |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("- gap depth Σ/Σ₀ at R_p: -0.0200 (N = 1000), -0.0100 (N = 2000), -0.0050 (N = 4000): keeps its sign"),
+        "{md}"
+    );
+    // A member whose difference turns over.
+    member(&dir, "n8", 8000, 0.49, 0.48, "paper");
+    let md = repro::resolution::repro(&study(&dir, &["n1", "n2", "n8"]), &root(), &opts).unwrap();
+    assert!(md.contains("(N = 8000): changes sign"), "{md}");
+    assert!(dir.join("out/study.csv").exists() && dir.join("out/study.parquet").exists());
+
+    // A member run at another scale, or not run at all, is refused by name.
+    member(&dir, "ci", 500, 0.5, 0.5, "ci");
+    let err = repro::resolution::repro(&study(&dir, &["n1", "ci"]), &root(), &opts).unwrap_err();
+    assert!(
+        format!("{err:#}").contains("run at scale Some(\"ci\")"),
+        "{err:#}"
+    );
+    let err =
+        repro::resolution::repro(&study(&dir, &["n1", "absent"]), &root(), &opts).unwrap_err();
+    assert!(
+        format!("{err:#}").contains("cargo xtask repro absent"),
+        "{err:#}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
