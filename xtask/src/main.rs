@@ -6,9 +6,11 @@
 //! - `cargo xtask repro NAME...|all [--scale ci|paper] [--threads N] [--seed S] [--out DIR]
 //!   [--case LABEL]... [--resume [--merge DIR]...]`;
 //! - `cargo xtask bench [--threads N] [--repeat N]`: engine throughput;
-//! - `cargo xtask profile SNAPSHOT --r-min A --r-max B --bins N`: Σ(R) of a snapshot, CSV.
+//! - `cargo xtask profile SNAPSHOT --r-min A --r-max B --bins N`: Σ(R) of a snapshot, CSV;
+//! - `cargo xtask slurm NAME... [--submit]`: a SLURM job array per experiment and its merge.
 
 mod bench;
+mod slurm;
 
 use anyhow::{Context, bail};
 use clap::{Parser, Subcommand};
@@ -62,11 +64,15 @@ enum Command {
         /// (fig5), or keeping the rows already in the table (table3).
         #[arg(long)]
         resume: bool,
-        /// With --resume (table3): also take finished rows from this directory, a partial
-        /// run of the same file, scale and seed (repeat for several).
-        #[arg(long = "merge", requires = "resume")]
+        /// Take the results of parts run elsewhere (each a folder written by `repro` for some
+        /// of the cases, same file, scale, seed and build): their cases are not run again
+        /// (repeat for several; `cargo xtask slurm` writes a job array that uses it).
+        #[arg(long = "merge")]
         merge_from: Vec<PathBuf>,
     },
+    /// Write SLURM scripts that run an experiment's cases as a job array and merge them into
+    /// one folder (`--submit` also submits them).
+    Slurm(slurm::SlurmOptions),
     /// The surface-density profile Σ(R) of a 2D particle snapshot (Parquet with x, y, m),
     /// as the experiments compute it: the mass in each of `bins` equal annuli over its area.
     /// Prints CSV: r_inner, r_outer (au), sigma (M_sun/au²).
@@ -147,7 +153,26 @@ fn resolve(root: &Path, names: &[String]) -> anyhow::Result<Vec<PathBuf>> {
 fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
     let meta = repro::config::read_meta(file)?;
     // A run is not lost at its end to an output folder it cannot write.
-    repro::validate::writable_dir(&opts.output_dir(root, &meta.name))?;
+    let out = opts.output_dir(root, &meta.name);
+    repro::validate::writable_dir(&out)?;
+    // The kinds without cases run as one part: --merge takes its files.
+    let one_part = matches!(
+        meta.kind.as_str(),
+        "switch_values" | "switch_map" | "b_periodicity"
+    );
+    if one_part && !opts.merge_from.is_empty() {
+        let md = match meta.kind.as_str() {
+            "switch_values" => Some(format!("{}.md", meta.name)),
+            "b_periodicity" => Some("periods.md".to_owned()),
+            _ => None,
+        };
+        let seed = opts.seed.unwrap_or(meta.seed);
+        println!(
+            "{}",
+            repro::merge::merge_whole(file, &out, opts, seed, md.as_deref())?
+        );
+        return Ok(());
+    }
     let md = match meta.kind.as_str() {
         "ring_spreading" => repro::report::repro_ring(file, root, opts)?.markdown,
         "switch_values" => repro::switch_values::repro(file, root, opts)?.0,
@@ -266,6 +291,10 @@ fn run() -> anyhow::Result<()> {
                     .into());
                 }
             }
+        }
+        Command::Slurm(options) => {
+            let files = resolve(&root, &options.names)?;
+            slurm::write(&root, &files, &options)?;
         }
         Command::Profile {
             snapshot,

@@ -94,3 +94,77 @@ fn thread_counts_outside_1_to_1024_are_refused() {
         assert!(stderr(&o).contains("--threads"), "{}", stderr(&o));
     }
 }
+
+#[test]
+fn slurm_writes_a_job_array_per_case_and_a_merge_that_waits_for_it() {
+    let dir = std::env::temp_dir().join(format!("sph-av-cli-slurm-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    // A label with a quote and a space must survive bash.
+    let file = dir.join("fig5_quoted.toml");
+    let text = std::fs::read_to_string(root().join("experiments/fig5.toml")).unwrap();
+    std::fs::write(&file, text.replace("label = \"B\"", "label = \"B's run\"")).unwrap();
+    let out = dir.join("out");
+    let o = xtask(&[
+        "slurm",
+        file.to_str().unwrap(),
+        "--scale",
+        "ci",
+        "--time",
+        "01:30:00",
+        "--cpus-per-task",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let read = |f: &str| std::fs::read_to_string(out.join("slurm").join(f)).unwrap();
+    let (array, merge, submit) = (
+        read("fig5.array.sbatch"),
+        read("fig5.merge.sbatch"),
+        read("fig5.submit.sh"),
+    );
+    for line in [
+        "#SBATCH --array=0-2",
+        "#SBATCH --requeue",
+        "#SBATCH --signal=B:INT@300",
+        "#SBATCH --time=01:30:00",
+        "#SBATCH --cpus-per-task=2",
+    ] {
+        assert!(array.lines().any(|l| l == line), "{line} missing:\n{array}");
+    }
+    assert!(
+        array.contains("--scale ci") && array.contains("--resume"),
+        "{array}"
+    );
+    assert_eq!(merge.matches("--merge ").count(), 3, "{merge}");
+    assert!(submit.contains("--dependency=afterok:"), "{submit}");
+    for f in ["fig5.array.sbatch", "fig5.merge.sbatch", "fig5.submit.sh"] {
+        let syntax = Command::new("bash")
+            .arg("-n")
+            .arg(out.join("slurm").join(f))
+            .status()
+            .unwrap();
+        assert!(syntax.success(), "{f} is not valid bash");
+    }
+    // The labels, as bash reads them back.
+    let labels_line = array.lines().find(|l| l.starts_with("labels=(")).unwrap();
+    let echoed = Command::new("bash")
+        .arg("-c")
+        .arg(format!("{labels_line}; printf '%s|' \"${{labels[@]}}\""))
+        .output()
+        .unwrap();
+    assert_eq!(String::from_utf8_lossy(&echoed.stdout), "B's run|NK|CD10|");
+    // A malformed time limit is refused.
+    let o = xtask(&[
+        "slurm",
+        "table2",
+        "--time",
+        "1:75:00",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("--time 1:75:00"), "{}", stderr(&o));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -49,7 +49,7 @@ impl Default for AlignmentParams {
 }
 
 /// The percentages of particles in prograde and retrograde alignments.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Alignments {
     /// δA+ (% of all particles).
     pub prograde_percent: f64,

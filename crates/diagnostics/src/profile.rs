@@ -4,7 +4,7 @@
 use sph_core::Vector;
 
 /// A radial profile on fixed bins.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Profile {
     /// Bin edges, `bins + 1` values.
     pub edges: Vec<f64>,

@@ -10,6 +10,7 @@
 pub mod alignments;
 pub mod config;
 pub mod ic;
+pub mod merge;
 pub mod paper;
 pub mod periodicity;
 pub mod planet_disc;

@@ -680,6 +680,7 @@ pub fn repro(
         seed = (seed as i64)
         threads = (threads as i64)
         git_commit = (runner::git_commit())
+        scale = (crate::merge::scale_name(opts.scale))
         total_wall_seconds = total
         run_wall_seconds = (runs.iter().map(|r| r.wall_seconds).collect::<Vec<f64>>())
         run_particles = (runs.iter().map(|r| r.particles as i64).collect::<Vec<i64>>())

@@ -936,6 +936,17 @@ pub fn repro(
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
     let out = opts.output_dir(root, &exp.experiment.name);
     std::fs::create_dir_all(&out)?;
+    // Parts run elsewhere bring their cases' checkpoints (final ones for finished cases),
+    // from which the cases are tabulated, or continued, as with --resume.
+    for dir in &opts.merge_from {
+        crate::merge::check_part(dir, file, opts.scale, seed)?;
+        for sub in ["checkpoints", "snapshots"] {
+            if dir.join(sub).exists() {
+                crate::merge::copy_tree(&dir.join(sub), &out.join(sub))?;
+            }
+        }
+    }
+    let resume = opts.resume || !opts.merge_from.is_empty();
     let progress = Progress::new(opts.progress);
     let start = std::time::Instant::now();
     let years = exp.physics.duration_years.round() as u64;
@@ -950,7 +961,7 @@ pub fn repro(
                     c,
                     seed,
                     &out,
-                    opts.resume,
+                    resume,
                     None,
                     &progress.bar(&c.label, years),
                 )
@@ -1082,7 +1093,7 @@ pub fn repro(
     crate::report::write_frame(&mut frame, &out, &exp.experiment.name)?;
     let record = toml::toml! {
         experiment = (exp.experiment.name.clone())
-        scale = (match opts.scale { Scale::Ci => "ci", Scale::Paper => "paper" })
+        scale = (crate::merge::scale_name(opts.scale))
         seed = (seed as i64)
         threads = (threads as i64)
         git_commit = (runner::git_commit())

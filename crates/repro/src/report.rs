@@ -190,6 +190,10 @@ pub fn run_ring_file(
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
     let out = opts.output_dir(root, &exp.experiment.name);
     crate::validate::writable_dir(&out)?;
+    for dir in &opts.merge_from {
+        crate::merge::check_part(dir, file, opts.scale, seed)?;
+        crate::merge::load_ring_cases(&exp, seed, dir, &opts.cache, &out)?;
+    }
     let progress = Progress::new(opts.progress);
     let start = Instant::now();
     let (results, threads) = runner::with_threads(opts.threads, || {
@@ -210,6 +214,7 @@ pub fn run_ring_file(
         },
     };
     ring_spreading::write_snapshots(&results, &out.join("snapshots"))?;
+    crate::merge::write_ring_cases(&results, &out.join("cases"))?;
     Ok((
         exp,
         results,

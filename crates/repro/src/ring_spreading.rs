@@ -14,8 +14,9 @@ use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
-/// Everything measured in one case.
-#[derive(Debug, Clone)]
+/// Everything measured in one case (serialised whole for `--merge`, but for the snapshot,
+/// which is a file of its own).
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RingCaseResult {
     pub label: String,
     pub alpha: f64,
@@ -42,14 +43,36 @@ pub struct RingCaseResult {
     pub alignment_times_years: Vec<f64>,
     /// δA± at those times, both readings: [particle included, neighbours only].
     pub alignments: Vec<[Alignments; 2]>,
-    /// The final positions and smoothing lengths (kept in memory for maps, never written).
+    /// The final positions and smoothing lengths (kept in memory for maps).
+    #[serde(with = "vectors")]
     pub final_position: Vec<Vector<2>>,
     pub final_smoothing_length: Vec<f64>,
     /// +1 for an anticlockwise ring, −1 for a clockwise one (from its angular momentum).
     pub rotation_sense: f64,
     /// Every particle at the end (written as `snapshots/<label>.parquet`); none for a case
     /// read back from an earlier run's tables.
+    #[serde(skip)]
     pub final_snapshot: Option<Arc<crate::snapshot::ParticleSnapshot>>,
+}
+
+/// 2D vectors as pairs, for serde.
+mod vectors {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+    use sph_core::Vector;
+
+    pub fn serialize<S: Serializer>(v: &[Vector<2>], s: S) -> Result<S::Ok, S::Error> {
+        v.iter()
+            .map(|x| [x[0], x[1]])
+            .collect::<Vec<[f64; 2]>>()
+            .serialize(s)
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Vec<Vector<2>>, D::Error> {
+        Ok(Vec::<[f64; 2]>::deserialize(d)?
+            .into_iter()
+            .map(|[x, y]| Vector::<2>::new(x, y))
+            .collect())
+    }
 }
 
 /// Both readings of the alignment measurement (Sect. 6.2) on a snapshot.
@@ -242,6 +265,23 @@ fn cfg_gate(exp: &RingExperiment, case: &Case) -> bool {
 /// so that `repro all` never runs the same simulation twice (Table 3 reuses Table 2's runs).
 #[derive(Debug, Clone, Default)]
 pub struct RunCache(Arc<Mutex<HashMap<String, RingCaseResult>>>);
+
+impl RunCache {
+    /// Files a result made elsewhere (`--merge`) as the run of `case`.
+    pub fn insert(
+        &self,
+        exp: &RingExperiment,
+        case: &Case,
+        seed: u64,
+        result: RingCaseResult,
+    ) -> anyhow::Result<()> {
+        self.0
+            .lock()
+            .map_err(|_| anyhow::anyhow!("run cache poisoned"))?
+            .insert(cache_key(exp, case, seed), result);
+        Ok(())
+    }
+}
 
 /// The cache key of a case: every input of [`run_case`] except the label.
 fn cache_key(exp: &RingExperiment, case: &Case, seed: u64) -> String {

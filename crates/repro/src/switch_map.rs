@@ -328,6 +328,7 @@ pub fn repro(file: &Path, root: &Path, opts: &crate::runner::RunOptions) -> anyh
         experiment = (exp.meta().name.clone())
         seed = (seed as i64)
         git_commit = (crate::runner::git_commit())
+        scale = (crate::merge::scale_name(opts.scale))
         total_wall_seconds = (start.elapsed().as_secs_f64())
         experiment_file = text
     };

@@ -876,6 +876,7 @@ pub fn repro(
         seed = (seed as i64)
         threads = (threads as i64)
         git_commit = (crate::runner::git_commit())
+        scale = (crate::merge::scale_name(opts.scale))
         total_wall_seconds = total
         settle_wall_seconds = (res.settle_wall_seconds)
         settle_accreted_particles = (res.settle_accreted as i64)

@@ -409,6 +409,28 @@ pub fn check_text(text: &str, file: &Path) -> Result<Checked, ConfigError> {
     })
 }
 
+/// The case labels of a file, for the kinds that have cases (ring kinds, planet disc).
+pub fn case_labels(text: &str, file: &Path) -> Result<Option<Vec<String>>, ConfigError> {
+    let meta = crate::config::parse_meta(text, file)?;
+    Ok(match meta.kind.as_str() {
+        k if crate::config::RING_KINDS.contains(&k) => Some(
+            crate::config::parse_ring(text, file)?
+                .cases
+                .into_iter()
+                .map(|c| c.label)
+                .collect(),
+        ),
+        "planet_disc" => Some(
+            crate::planet_disc::PlanetExperiment::parse(text, file)?
+                .cases
+                .into_iter()
+                .map(|c| c.label)
+                .collect(),
+        ),
+        _ => None,
+    })
+}
+
 /// Every experiment kind this build runs.
 pub const KINDS: &[&str] = &[
     "ring_spreading",

@@ -134,7 +134,7 @@ impl SimulationConfig {
 }
 
 /// Work counters, for benchmarks and reports.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct StepStats {
     /// Substeps taken (force evaluations of some active set).
     pub substeps: u64,
@@ -252,7 +252,7 @@ enum Criterion {
 }
 
 /// Where the wall time of the force computation goes.
-#[derive(Debug, Clone, Copy, Default, PartialEq)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct PhaseSeconds {
     pub drift_and_predict: f64,
     pub tree: f64,

@@ -1,0 +1,159 @@
+//! Results made elsewhere, merged into one folder (`repro NAME --merge DIR...`): the parts
+//! of an experiment run as separate processes (a SLURM job array, other machines), each
+//! into its own folder, become what one process would have written for the same file,
+//! scale and seed, bit for bit but for wall times.
+//!
+//! A part is accepted only if its `run.toml` records the same experiment file text, scale
+//! and seed, and the same build (commit) as the merging binary. How a part is taken in
+//! depends on the kind: ring kinds read each finished case's full result back into the run
+//! cache (`cases/<label>.toml`, written by every ring run), so the merging process runs none
+//! of them again; the planet disc takes each case's final checkpoint and tabulates from it
+//! (`--resume`); the kinds without cases take the part's files as they are.
+
+use crate::ring_spreading::{RingCaseResult, RunCache};
+use anyhow::{Context, bail};
+use std::path::Path;
+
+/// The scale as `run.toml` spells it.
+pub fn scale_name(scale: crate::Scale) -> &'static str {
+    match scale {
+        crate::Scale::Ci => "ci",
+        crate::Scale::Paper => "paper",
+    }
+}
+
+/// Checks that `dir` holds a part of this experiment (`file`'s text at `scale` with `seed`)
+/// made by this build.
+pub fn check_part(dir: &Path, file: &Path, scale: crate::Scale, seed: u64) -> anyhow::Result<()> {
+    let path = dir.join("run.toml");
+    let text = std::fs::read_to_string(&path).with_context(|| {
+        format!(
+            "--merge {}: no run.toml (not a finished part)",
+            dir.display()
+        )
+    })?;
+    let record: toml::Table =
+        toml::from_str(&text).with_context(|| format!("{}: unreadable", path.display()))?;
+    let experiment = std::fs::read_to_string(file)?;
+    let get_str = |key: &str| record.get(key).and_then(|v| v.as_str()).unwrap_or("");
+    if get_str("experiment_file") != experiment {
+        bail!(
+            "--merge {}: a part of another experiment file (its run.toml holds other text than {})",
+            dir.display(),
+            file.display()
+        );
+    }
+    if get_str("scale") != scale_name(scale) {
+        bail!(
+            "--merge {}: run at scale `{}`, this run is at `{}`",
+            dir.display(),
+            get_str("scale"),
+            scale_name(scale)
+        );
+    }
+    let part_seed = record.get("seed").and_then(|v| v.as_integer());
+    if part_seed != Some(seed as i64) {
+        bail!(
+            "--merge {}: seed {part_seed:?}, this run's is {seed}",
+            dir.display()
+        );
+    }
+    let commit = crate::runner::git_commit();
+    if get_str("git_commit") != commit {
+        bail!(
+            "--merge {}: made by build {}, this is {commit}: rerun the part with this build",
+            dir.display(),
+            get_str("git_commit")
+        );
+    }
+    Ok(())
+}
+
+/// Writes each case's full result to `dir/<label>.toml` (what [`load_ring_cases`] reads).
+pub fn write_ring_cases(results: &[RingCaseResult], dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    for r in results {
+        let path = dir.join(format!("{}.toml", crate::validate::file_label(&r.label)));
+        std::fs::write(&path, toml::to_string(r)?)
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
+    Ok(())
+}
+
+/// Reads the cases of a part (`dir/cases/*.toml`) into the run cache under the keys this
+/// experiment's cases have, and copies the part's snapshots into `out`. Returns the labels
+/// taken.
+pub fn load_ring_cases(
+    exp: &crate::config::RingExperiment,
+    seed: u64,
+    dir: &Path,
+    cache: &RunCache,
+    out: &Path,
+) -> anyhow::Result<Vec<String>> {
+    let mut taken = Vec::new();
+    for case in &exp.cases {
+        let stem = crate::validate::file_label(&case.label);
+        let path = dir.join("cases").join(format!("{stem}.toml"));
+        if !path.exists() {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path)?;
+        let result: RingCaseResult = toml::from_str(&text)
+            .with_context(|| format!("{}: unreadable case result", path.display()))?;
+        cache.insert(exp, case, seed, result)?;
+        let snapshot = dir.join("snapshots").join(format!("{stem}.parquet"));
+        if snapshot.exists() {
+            std::fs::create_dir_all(out.join("snapshots"))?;
+            std::fs::copy(
+                &snapshot,
+                out.join("snapshots").join(format!("{stem}.parquet")),
+            )?;
+        }
+        taken.push(case.label.clone());
+    }
+    Ok(taken)
+}
+
+/// Copies every file under `from` into `to`, keeping the tree (for the planet disc's
+/// checkpoints and the kinds without cases).
+pub fn copy_tree(from: &Path, to: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(to).with_context(|| format!("creating {}", to.display()))?;
+    for entry in std::fs::read_dir(from).with_context(|| format!("reading {}", from.display()))? {
+        let entry = entry?;
+        let target = to.join(entry.file_name());
+        if entry.file_type()?.is_dir() {
+            copy_tree(&entry.path(), &target)?;
+        } else {
+            std::fs::copy(entry.path(), &target).with_context(|| {
+                format!("copying {} to {}", entry.path().display(), target.display())
+            })?;
+        }
+    }
+    Ok(())
+}
+
+/// `--merge` for a kind without cases (`switch_values`, `switch_map`, `b_periodicity`): its
+/// one part is the whole run; its files are taken as they are. Returns the markdown the
+/// part wrote (`md_name`, for the kinds that write one).
+pub fn merge_whole(
+    file: &Path,
+    out: &Path,
+    opts: &crate::runner::RunOptions,
+    seed: u64,
+    md_name: Option<&str>,
+) -> anyhow::Result<String> {
+    let [dir] = opts.merge_from.as_slice() else {
+        bail!(
+            "{}: this kind runs as one part; --merge takes exactly one folder, not {}",
+            file.display(),
+            opts.merge_from.len()
+        );
+    };
+    check_part(dir, file, opts.scale, seed)?;
+    copy_tree(dir, out)?;
+    match md_name {
+        Some(md) => std::fs::read_to_string(out.join(md))
+            .with_context(|| format!("--merge {}: no {md} (not a finished part)", dir.display())),
+        None => Ok(format!("merged {} into {}", dir.display(), out.display())),
+    }
+}
