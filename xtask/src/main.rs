@@ -57,7 +57,9 @@ enum Command {
         /// Output directory (default results/NAME).
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Run only the case with this label (repeat for several; ring experiments).
+        /// Run only the case with this label (repeat for several). For the kinds with cases:
+        /// the ring kinds (table2, table3, fig3) and the planet disc (fig5 and its reduced
+        /// files); the other kinds run as one.
         #[arg(long = "case")]
         cases: Vec<String>,
         /// Continue an earlier run in the output directory: from the last checkpoints
@@ -132,22 +134,57 @@ fn resolve(root: &Path, names: &[String]) -> anyhow::Result<Vec<PathBuf>> {
     }
     let mut files = Vec::new();
     for name in names {
-        // A path to a .toml file runs that file (your own experiment).
-        let file = if name.ends_with(".toml") {
-            PathBuf::from(name)
+        // A path to a .toml file runs that file (your own experiment): as given, or under
+        // the project root, or in experiments/; a bare name is a file stem in experiments/.
+        let candidates = if name.ends_with(".toml") {
+            vec![
+                PathBuf::from(name),
+                root.join(name),
+                root.join("experiments").join(name),
+            ]
         } else {
-            root.join("experiments").join(format!("{name}.toml"))
+            vec![root.join("experiments").join(format!("{name}.toml"))]
         };
-        if !file.exists() {
+        let Some(file) = candidates.into_iter().find(|f| f.is_file()) else {
             let known: Vec<String> = experiment_files(root)?
                 .iter()
                 .filter_map(|p| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
                 .collect();
-            bail!("no experiment `{name}`: known are {}", known.join(", "));
-        }
+            let stem = name
+                .trim_end_matches(".toml")
+                .rsplit('/')
+                .next()
+                .unwrap_or(name);
+            let nearest = known
+                .iter()
+                .min_by_key(|k| edit_distance(k, stem))
+                .filter(|k| edit_distance(k, stem) <= 3)
+                .map(|k| format!(" (did you mean `{k}`?)"))
+                .unwrap_or_default();
+            bail!(
+                "no experiment `{name}`{nearest}: known are {}",
+                known.join(", ")
+            );
+        };
         files.push(file);
     }
     Ok(files)
+}
+
+/// Levenshtein distance (insertions, deletions, substitutions), for "did you mean".
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut previous = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let substitute = previous + usize::from(ca != cb);
+            previous = row[j + 1];
+            row[j + 1] = substitute.min(row[j] + 1).min(row[j + 1] + 1);
+        }
+    }
+    row[b.len()]
 }
 
 fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
@@ -213,9 +250,21 @@ fn run() -> anyhow::Result<()> {
     let root = root();
     match cli.command {
         Command::List => {
-            for f in experiment_files(&root)? {
-                let m = repro::config::read_meta(&f)?;
-                println!("{:<10} {:<16} {}", m.name, m.kind, m.description);
+            let metas = experiment_files(&root)?
+                .iter()
+                .map(|f| repro::config::read_meta(f))
+                .collect::<Result<Vec<_>, _>>()?;
+            let name_width = metas
+                .iter()
+                .map(|m| m.name.chars().count())
+                .max()
+                .unwrap_or(0);
+            let kind_width = metas.iter().map(|m| m.kind.len()).max().unwrap_or(0);
+            for m in &metas {
+                println!(
+                    "{:<name_width$}  {:<kind_width$}  {}",
+                    m.name, m.kind, m.description
+                );
             }
         }
         Command::Check { names } => {

@@ -168,3 +168,32 @@ fn slurm_writes_a_job_array_per_case_and_a_merge_that_waits_for_it() {
     assert!(stderr(&o).contains("--time 1:75:00"), "{}", stderr(&o));
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn names_resolve_as_stems_or_files_and_a_typo_gets_the_nearest_name() {
+    let o = xtask(&["check", "table2.toml", "experiments/table3.toml", "fig2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().count(), 3);
+    let o = xtask(&["check", "fig5_redcued"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("(did you mean `fig5_reduced`?)"),
+        "{}",
+        stderr(&o)
+    );
+    let o = xtask(&["list"]);
+    let lines: Vec<String> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(String::from)
+        .collect();
+    // Every kind starts in the same column, whatever the names' lengths.
+    let column = |l: &str| {
+        l.find("  ")
+            .map(|i| i + l[i..].len() - l[i..].trim_start().len())
+    };
+    let first = column(&lines[0]);
+    assert!(
+        first.is_some() && lines.iter().all(|l| column(l) == first),
+        "{lines:?}"
+    );
+}
