@@ -10,7 +10,8 @@
 //! of them again; the planet disc takes each case's final checkpoint and tabulates from it
 //! (`--resume`); the kinds without cases take the part's files as they are.
 
-use crate::ring_spreading::{RingCaseResult, RunCache};
+use crate::ring_spreading::RingCaseResult;
+use crate::runner::RunCache;
 use anyhow::{Context, bail};
 use std::path::Path;
 
@@ -100,7 +101,7 @@ pub fn load_ring_cases(
         let text = std::fs::read_to_string(&path)?;
         let result: RingCaseResult = toml::from_str(&text)
             .with_context(|| format!("{}: unreadable case result", path.display()))?;
-        cache.insert(exp, case, seed, result)?;
+        crate::ring_spreading::cache_result(cache, exp, case, seed, result)?;
         let snapshot = dir.join("snapshots").join(format!("{stem}.parquet"));
         if snapshot.exists() {
             std::fs::create_dir_all(out.join("snapshots"))?;

@@ -3,15 +3,14 @@
 
 use crate::config::{AlignmentSettings, Case, RingExperiment};
 use crate::ic::gaussian_ring;
-use crate::runner::Progress;
+use crate::runner::{Progress, RunCache};
 use diagnostics::alignment::{self, AlignmentParams, Alignments, Membership};
 use diagnostics::profile::{Profile, surface_density};
 use diagnostics::ring;
 use rayon::prelude::*;
 use sph_core::gravity::PointMass;
 use sph_core::{Particles, Simulation, SimulationConfig, StepStats, Vector};
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex};
+use std::sync::Arc;
 use std::time::Instant;
 
 /// Everything measured in one case (serialised whole for `--merge`, but for the snapshot,
@@ -261,26 +260,15 @@ fn cfg_gate(exp: &RingExperiment, case: &Case) -> bool {
         .unwrap_or(exp.physics.av_only_where_converging)
 }
 
-/// Results of runs already made in this process, keyed by everything that determines them,
-/// so that `repro all` never runs the same simulation twice (Table 3 reuses Table 2's runs).
-#[derive(Debug, Clone, Default)]
-pub struct RunCache(Arc<Mutex<HashMap<String, RingCaseResult>>>);
-
-impl RunCache {
-    /// Files a result made elsewhere (`--merge`) as the run of `case`.
-    pub fn insert(
-        &self,
-        exp: &RingExperiment,
-        case: &Case,
-        seed: u64,
-        result: RingCaseResult,
-    ) -> anyhow::Result<()> {
-        self.0
-            .lock()
-            .map_err(|_| anyhow::anyhow!("run cache poisoned"))?
-            .insert(cache_key(exp, case, seed), result);
-        Ok(())
-    }
+/// Files a result made elsewhere (`--merge`) in the run cache as the run of `case`.
+pub fn cache_result(
+    cache: &RunCache,
+    exp: &RingExperiment,
+    case: &Case,
+    seed: u64,
+    result: RingCaseResult,
+) -> anyhow::Result<()> {
+    cache.insert(cache_key(exp, case, seed), result)
 }
 
 /// The cache key of a case: every input of [`run_case`] except the label.
@@ -354,16 +342,11 @@ pub fn run_all(
     progress: &Progress,
     cache: &RunCache,
 ) -> anyhow::Result<Vec<RingCaseResult>> {
-    let known: Vec<Option<RingCaseResult>> = {
-        let map = cache
-            .0
-            .lock()
-            .map_err(|_| anyhow::anyhow!("run cache poisoned"))?;
-        exp.cases
-            .iter()
-            .map(|c| map.get(&cache_key(exp, c, seed)).cloned())
-            .collect()
-    };
+    let known: Vec<Option<RingCaseResult>> = exp
+        .cases
+        .iter()
+        .map(|c| cache.get::<RingCaseResult>(&cache_key(exp, c, seed)))
+        .collect::<anyhow::Result<_>>()?;
     let todo: Vec<&Case> = exp
         .cases
         .iter()
@@ -397,12 +380,8 @@ pub fn run_all(
         finished.sort_by_key(|r| exp.cases.iter().position(|c| c.label == r.label));
         return Err(RingStopped { finished, stopped }.into());
     }
-    let mut map = cache
-        .0
-        .lock()
-        .map_err(|_| anyhow::anyhow!("run cache poisoned"))?;
     for (case, r) in todo.iter().zip(&fresh) {
-        map.insert(cache_key(exp, case, seed), r.clone());
+        cache.insert(cache_key(exp, case, seed), r.clone())?;
     }
     let mut fresh = fresh.into_iter();
     Ok(exp

@@ -2,7 +2,10 @@
 
 use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 use serde::{Deserialize, Serialize};
+use std::any::Any;
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
 
 /// Options from the command line.
 #[derive(Debug, Clone)]
@@ -19,7 +22,7 @@ pub struct RunOptions {
     /// Run only the cases with these labels (`None`: every case).
     pub cases: Option<Vec<String>>,
     /// Runs already made in this process (shared by `repro all`).
-    pub cache: crate::ring_spreading::RunCache,
+    pub cache: RunCache,
     /// Continue long runs from their last checkpoint (kinds that write checkpoints), or
     /// keep the rows an earlier run left in the output directory (Table 3).
     pub resume: bool,
@@ -50,6 +53,39 @@ impl Default for RunOptions {
             resume: false,
             merge_from: Vec::new(),
         }
+    }
+}
+
+/// Results of runs already made in this process, keyed by everything that determines them
+/// (each kind makes its keys), so that `repro all` never runs the same simulation twice
+/// (Table 3 reuses Table 2's runs). Values of any type; a kind reads back its own.
+#[derive(Clone, Default)]
+pub struct RunCache(Arc<Mutex<HashMap<String, Arc<dyn Any + Send + Sync>>>>);
+
+impl std::fmt::Debug for RunCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let n = self.0.lock().map(|m| m.len()).unwrap_or(0);
+        write!(f, "RunCache({n} runs)")
+    }
+}
+
+impl RunCache {
+    /// The run filed under `key`, if there is one of type `T`.
+    pub fn get<T: Clone + 'static>(&self, key: &str) -> anyhow::Result<Option<T>> {
+        let map = self
+            .0
+            .lock()
+            .map_err(|_| anyhow::anyhow!("run cache poisoned"))?;
+        Ok(map.get(key).and_then(|v| v.downcast_ref::<T>()).cloned())
+    }
+
+    /// Files `value` under `key`.
+    pub fn insert<T: Send + Sync + 'static>(&self, key: String, value: T) -> anyhow::Result<()> {
+        self.0
+            .lock()
+            .map_err(|_| anyhow::anyhow!("run cache poisoned"))?
+            .insert(key, Arc::new(value));
+        Ok(())
     }
 }
 
