@@ -3,8 +3,8 @@
 //! δA± through the run when the file has an `[alignments]` table; the no-pressure rows of
 //! Table 3 are the runs of Table 2, taken from the run cache in `repro all`.
 
-use crate::config::{self, RingExperiment};
 use crate::paper;
+use crate::ring_spreading::{self, RingExperiment};
 use crate::ring_spreading::{RingCaseResult, measure_alignments, read_back_result};
 use crate::runner::{RunOptions, RunRecord};
 use anyhow::Context;
@@ -40,8 +40,8 @@ fn run_resuming(
     root: &Path,
     opts: &RunOptions,
 ) -> anyhow::Result<(RingExperiment, Vec<RingCaseResult>, PathBuf)> {
-    let mut exp: RingExperiment = config::load_ring(file)?.at_scale(opts.scale);
-    crate::runner::select_cases(&mut exp.cases, &opts.cases, file)?;
+    let mut exp: RingExperiment = ring_spreading::load_ring(file)?.at_scale(opts.scale);
+    crate::runner::select_cases(&mut exp.cases, |c| &c.label, &opts.cases, file)?;
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
     let out = opts.output_dir(root, &exp.experiment.name);
     let mut done = HashMap::new();
@@ -360,7 +360,7 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
 /// groups as red crosses, retrograde as black circles.
 fn map_on<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    window: &config::MapWindow,
+    window: &ring_spreading::MapWindow,
     points: &[(f64, f64, Option<f64>)],
     threshold: f64,
     title: &str,

@@ -5,7 +5,6 @@ use crate::validate::Checker;
 use serde::{Deserialize, Serialize};
 use sph_core::{Kernel, TimeStepping};
 use std::path::{Path, PathBuf};
-use switches::SwitchConfig;
 use thiserror::Error;
 
 /// Why an experiment file was refused.
@@ -174,21 +173,6 @@ pub fn validate_av(
     c.within(beta_key, beta, 0.0, 20.0)
 }
 
-/// `[physics]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Physics {
-    pub pressure: bool,
-    /// K, for the isothermal sound speed (used by AV even without pressure).
-    pub temperature: f64,
-    pub mean_molecular_weight: f64,
-    pub beta: f64,
-    /// Zero the AV multiplier of particles whose kernel ∇·v > 0 (the second reading of the
-    /// paper's "only applied for negative values of ∇·v"); a case may override it.
-    pub av_only_where_converging: bool,
-    pub duration_years: f64,
-}
-
 /// `[numerics]`.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -269,90 +253,6 @@ impl Numerics {
     }
 }
 
-/// `[diagnostics]` of the ring test.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RingDiagnostics {
-    pub bins: usize,
-    pub r_min: f64,
-    pub r_max: f64,
-}
-
-/// One `[[case]]`: a row of the table.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Case {
-    pub label: String,
-    pub alpha: f64,
-    pub switch: SwitchConfig,
-    /// Overrides `physics.av_only_where_converging` for this case.
-    #[serde(default)]
-    pub av_only_where_converging: Option<bool>,
-    /// Overrides `physics.pressure` for this case (Table 3 has rows with and without).
-    #[serde(default)]
-    pub pressure: Option<bool>,
-    /// True for rows the paper does not have.
-    #[serde(default)]
-    pub ours: bool,
-}
-
-/// `[alignments]`: measure δA± (Sect. 6.2) through the run.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct AlignmentSettings {
-    /// Close neighbours lie within this many h (paper: 0.5).
-    pub radius_factor: f64,
-    /// |cc| above this is an alignment (paper: 0.5).
-    pub threshold: f64,
-    /// Measured at t = 0 and every this many years (a multiple of the sample interval).
-    pub interval_years: f64,
-}
-
-/// `[figure]` of an alignment map (Fig. 3): the window drawn, in au.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct MapWindow {
-    pub x: [f64; 2],
-    pub y: [f64; 2],
-}
-
-/// `[scale.ci]`: what the small scale changes.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ScaleOverride {
-    pub particles: Option<usize>,
-    pub duration_years: Option<f64>,
-}
-
-/// `[scale]`.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Scales {
-    pub ci: ScaleOverride,
-}
-
-/// An experiment of kind `ring_spreading`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RingExperiment {
-    pub experiment: Meta,
-    pub ring: RingSetup,
-    pub physics: Physics,
-    pub numerics: Numerics,
-    pub diagnostics: RingDiagnostics,
-    #[serde(default)]
-    pub alignments: Option<AlignmentSettings>,
-    #[serde(default)]
-    pub figure: Option<MapWindow>,
-    #[serde(rename = "case")]
-    pub cases: Vec<Case>,
-    #[serde(default)]
-    pub scale: Scales,
-}
-
-/// The experiment kinds that use the ring layout ([`RingExperiment`]).
-pub const RING_KINDS: &[&str] = &["ring_spreading", "alignments", "alignment_map"];
-
 /// Reads only `[experiment]` of a file, to list it or choose its runner.
 pub fn read_meta(path: &Path) -> Result<Meta, ConfigError> {
     parse_meta(&read(path)?, path)
@@ -376,119 +276,10 @@ pub fn parse_meta(text: &str, file: &Path) -> Result<Meta, ConfigError> {
     Ok(head.experiment)
 }
 
-fn read(path: &Path) -> Result<String, ConfigError> {
+/// Reads an experiment file, naming it in the error.
+pub(crate) fn read(path: &Path) -> Result<String, ConfigError> {
     std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
         file: path.to_owned(),
         source,
     })
-}
-
-/// Parses and validates a ring-layout experiment from text (`file` names it in errors), at
-/// the paper's scale and at the CI scale.
-pub fn parse_ring(text: &str, file: &Path) -> Result<RingExperiment, ConfigError> {
-    crate::validate::parse_validated(text, file)
-}
-
-impl crate::validate::Validate for RingExperiment {
-    fn validate(&self, c: &Checker) -> Result<(), ConfigError> {
-        self.check(c)
-    }
-    fn at_ci_scale(&self) -> Self {
-        self.at_scale(Scale::Ci)
-    }
-}
-
-/// Reads and validates a ring-spreading experiment file.
-pub fn load_ring(path: &Path) -> Result<RingExperiment, ConfigError> {
-    parse_ring(&read(path)?, path)
-}
-
-impl RingExperiment {
-    /// Checks every value against its allowed range.
-    pub fn check(&self, c: &Checker) -> Result<(), ConfigError> {
-        let kind = self.experiment.kind.as_str();
-        if !RING_KINDS.contains(&kind) {
-            return Err(c.invalid(
-                "experiment.kind",
-                format!("{kind:?}"),
-                format!("one of {RING_KINDS:?} for this file's layout"),
-            ));
-        }
-        c.name(&self.experiment.name)?;
-        if kind != "ring_spreading" && self.alignments.is_none() {
-            return Err(c.invalid(
-                "alignments",
-                "missing",
-                format!("an [alignments] table for kind `{kind}`"),
-            ));
-        }
-        if kind == "alignment_map" && self.figure.is_none() {
-            return Err(c.invalid(
-                "figure",
-                "missing",
-                "a [figure] table with x = [min, max] and y = [min, max] (au)",
-            ));
-        }
-        self.ring.validate(c)?;
-        let p = &self.physics;
-        validate_gas(c, "physics", p.temperature, p.mean_molecular_weight)?;
-        c.within("physics.beta", p.beta, 0.0, 20.0)?;
-        c.duration("physics.duration_years", p.duration_years)?;
-        let n = &self.numerics;
-        n.validate(c, p.duration_years)?;
-        let d = &self.diagnostics;
-        c.count("diagnostics.bins", d.bins, 1, 100_000)?;
-        c.positive_up_to("diagnostics.r_max", d.r_max, 1e5)?;
-        c.real(
-            "diagnostics.r_min",
-            d.r_min,
-            d.r_min >= 0.0 && d.r_min < d.r_max,
-            "[0, r_max)",
-        )?;
-        c.labels(self.cases.iter().map(|k| k.label.as_str()))?;
-        for (k, case) in self.cases.iter().enumerate() {
-            c.within(&format!("case[{k}].alpha"), case.alpha, 0.0, 10.0)?;
-            c.switch(&format!("case[{k}].switch"), &case.switch)?;
-        }
-        if let Some(a) = &self.alignments {
-            c.positive_up_to("alignments.radius_factor", a.radius_factor, 2.0)?;
-            c.real(
-                "alignments.threshold",
-                a.threshold,
-                a.threshold > 0.0 && a.threshold < 1.0,
-                "(0, 1)",
-            )?;
-            c.multiple_of(
-                "alignments.interval_years",
-                a.interval_years,
-                n.sample_interval_years,
-                "numerics.sample_interval_years",
-            )?;
-        }
-        if let Some(w) = &self.figure {
-            c.interval("figure.x", w.x)?;
-            c.interval("figure.y", w.y)?;
-        }
-        if let Some(np) = self.scale.ci.particles {
-            c.particles("scale.ci.particles", np)?;
-        }
-        if let Some(t) = self.scale.ci.duration_years {
-            c.duration("scale.ci.duration_years", t)?;
-        }
-        Ok(())
-    }
-
-    /// The experiment at a scale: the CI scale replaces what `[scale.ci]` gives.
-    pub fn at_scale(&self, scale: Scale) -> RingExperiment {
-        let mut e = self.clone();
-        if scale == Scale::Ci {
-            if let Some(n) = self.scale.ci.particles {
-                e.ring.particles = n;
-            }
-            if let Some(t) = self.scale.ci.duration_years {
-                e.physics.duration_years = t;
-            }
-        }
-        e
-    }
 }

@@ -85,7 +85,7 @@ pub fn write_ring_cases(results: &[RingCaseResult], dir: &Path) -> anyhow::Resul
 /// experiment's cases have, and copies the part's snapshots into `out`. Returns the labels
 /// taken.
 pub fn load_ring_cases(
-    exp: &crate::config::RingExperiment,
+    exp: &crate::ring_spreading::RingExperiment,
     seed: u64,
     dir: &Path,
     cache: &RunCache,

@@ -1,9 +1,8 @@
 //! Tables: the polars DataFrame of an experiment, CSV/Parquet, and the markdown table with the
 //! paper's values beside ours.
 
-use crate::config::{self, RingExperiment};
 use crate::paper;
-use crate::ring_spreading::{self, RingCaseResult};
+use crate::ring_spreading::{self, RingCaseResult, RingExperiment};
 use crate::runner::{self, CaseTiming, Progress, RunOptions, RunRecord};
 use anyhow::Context;
 use polars::prelude::*;
@@ -185,8 +184,8 @@ pub fn run_ring_file(
     opts: &RunOptions,
     kept: &[RingCaseResult],
 ) -> anyhow::Result<RingRun> {
-    let mut exp: RingExperiment = config::load_ring(file)?.at_scale(opts.scale);
-    runner::select_cases(&mut exp.cases, &opts.cases, file)?;
+    let mut exp: RingExperiment = ring_spreading::load_ring(file)?.at_scale(opts.scale);
+    runner::select_cases(&mut exp.cases, |c| &c.label, &opts.cases, file)?;
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
     let out = opts.output_dir(root, &exp.experiment.name);
     crate::validate::writable_dir(&out)?;

@@ -125,17 +125,19 @@ pub fn stop_point(what: impl FnOnce() -> String) -> Result<(), Stopped> {
 
 /// Keeps the cases whose labels `only` lists (all when `None`). When several experiments are
 /// run together, a label may belong to another file; it is an error (listing the file's
-/// labels) only when no case of this file is selected.
-pub fn select_cases(
-    cases: &mut Vec<crate::config::Case>,
+/// labels) only when no case of this file is selected. `label` reads a case's label (each
+/// kind has its own case type).
+pub fn select_cases<C>(
+    cases: &mut Vec<C>,
+    label: fn(&C) -> &str,
     only: &Option<Vec<String>>,
     file: &Path,
 ) -> anyhow::Result<()> {
     let Some(only) = only else {
         return Ok(());
     };
-    let known: Vec<String> = cases.iter().map(|c| c.label.clone()).collect();
-    cases.retain(|c| only.contains(&c.label));
+    let known: Vec<String> = cases.iter().map(|c| label(c).to_owned()).collect();
+    cases.retain(|c| only.iter().any(|l| l == label(c)));
     if cases.is_empty() {
         anyhow::bail!(
             "{}: no case labelled {}; the cases are: {}",

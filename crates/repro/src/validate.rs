@@ -370,8 +370,8 @@ pub fn check_file(file: &Path) -> Result<Checked, ConfigError> {
 pub fn check_text(text: &str, file: &Path) -> Result<Checked, ConfigError> {
     let meta = crate::config::parse_meta(text, file)?;
     let cases = match meta.kind.as_str() {
-        k if crate::config::RING_KINDS.contains(&k) => {
-            Some(crate::config::parse_ring(text, file)?.cases.len())
+        k if crate::ring_spreading::RING_KINDS.contains(&k) => {
+            Some(crate::ring_spreading::parse_ring(text, file)?.cases.len())
         }
         "switch_values" => {
             crate::switch_values::parse(text, file)?;
@@ -413,8 +413,8 @@ pub fn check_text(text: &str, file: &Path) -> Result<Checked, ConfigError> {
 pub fn case_labels(text: &str, file: &Path) -> Result<Option<Vec<String>>, ConfigError> {
     let meta = crate::config::parse_meta(text, file)?;
     Ok(match meta.kind.as_str() {
-        k if crate::config::RING_KINDS.contains(&k) => Some(
-            crate::config::parse_ring(text, file)?
+        k if crate::ring_spreading::RING_KINDS.contains(&k) => Some(
+            crate::ring_spreading::parse_ring(text, file)?
                 .cases
                 .into_iter()
                 .map(|c| c.label)

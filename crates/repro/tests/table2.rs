@@ -2,8 +2,9 @@
 //! whatever the numbers, an insta snapshot of our own numbers, and determinism across
 //! thread counts.
 
-use repro::config::{self, Scale};
+use repro::Scale;
 use repro::report::{repro_ring, significant};
+use repro::ring_spreading;
 use repro::ring_spreading::run_case;
 use repro::runner::{RunOptions, with_threads};
 use std::path::{Path, PathBuf};
@@ -119,7 +120,7 @@ fn table2_at_ci_scale() {
 
 #[test]
 fn one_and_two_threads_give_bit_identical_numbers() {
-    let exp = config::load_ring(&root().join("experiments/table2.toml"))
+    let exp = ring_spreading::load_ring(&root().join("experiments/table2.toml"))
         .unwrap()
         .at_scale(Scale::Ci);
     let mut exp = exp;
@@ -144,7 +145,7 @@ fn one_and_two_threads_give_bit_identical_numbers() {
 }
 
 fn parse_err(text: &str) -> String {
-    config::parse_ring(text, Path::new("experiments/bad.toml"))
+    ring_spreading::parse_ring(text, Path::new("experiments/bad.toml"))
         .unwrap_err()
         .to_string()
 }
@@ -152,7 +153,7 @@ fn parse_err(text: &str) -> String {
 #[test]
 fn bad_experiment_files_name_the_file_the_key_and_the_range() {
     let good = std::fs::read_to_string(root().join("experiments/table2.toml")).unwrap();
-    assert!(config::parse_ring(&good, Path::new("experiments/table2.toml")).is_ok());
+    assert!(ring_spreading::parse_ring(&good, Path::new("experiments/table2.toml")).is_ok());
 
     let typo = good.replace("total_mass = 0.1", "totl_mass = 0.1");
     let e = parse_err(&typo);
