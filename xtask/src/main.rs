@@ -275,7 +275,10 @@ fn run() -> anyhow::Result<()> {
             };
             for f in &files {
                 let c = repro::validate::check_file(f)?;
-                let cases = c.cases.map(|n| format!("{n} case(s)")).unwrap_or_default();
+                let cases = c
+                    .cases
+                    .map(|l| format!("{} case(s)", l.len()))
+                    .unwrap_or_default();
                 println!(
                     "ok  {:<40} {:<12} {:<16} {cases}",
                     f.display(),

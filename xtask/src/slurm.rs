@@ -86,13 +86,12 @@ pub fn write(root: &Path, files: &[PathBuf], o: &SlurmOptions) -> anyhow::Result
     for file in files {
         let text =
             std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
-        repro::validate::check_text(&text, file)?;
-        let meta = repro::config::parse_meta(&text, file)?;
-        let labels = repro::validate::case_labels(&text, file)?;
+        let checked = repro::validate::check_text(&text, file)?;
+        let labels = checked.cases;
         let mut out = match &o.out {
-            Some(dir) if files.len() > 1 => dir.join(&meta.name),
+            Some(dir) if files.len() > 1 => dir.join(&checked.name),
             Some(dir) => dir.clone(),
-            None => root.join("results").join(&meta.name),
+            None => root.join("results").join(&checked.name),
         };
         out = absolute(&out)?;
         let scripts = absolute(&o.script_dir.clone().unwrap_or_else(|| out.join("slurm")))?;
@@ -105,7 +104,7 @@ pub fn write(root: &Path, files: &[PathBuf], o: &SlurmOptions) -> anyhow::Result
         if let Some(seed) = o.seed {
             write!(common, " --seed {seed}")?;
         }
-        let name = &meta.name;
+        let name = &checked.name;
         let header = |job: &str, output: &str| {
             let mut h = format!(
                 "#!/bin/bash\n#SBATCH --job-name={job}\n#SBATCH --cpus-per-task={}\n#SBATCH --time={}\n#SBATCH --output={output}\n",

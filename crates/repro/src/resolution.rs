@@ -113,11 +113,7 @@ fn read_member(dir: &Path, name: &str, scale: crate::Scale) -> anyhow::Result<Me
         std::fs::read_to_string(dir.join("run.toml")).with_context(|| missing("no run.toml"))?;
     let record: toml::Table =
         toml::from_str(&record).with_context(|| missing("unreadable run.toml"))?;
-    let want = if scale == crate::Scale::Ci {
-        "ci"
-    } else {
-        "paper"
-    };
+    let want = crate::merge::scale_name(scale);
     match record.get("scale").and_then(|v| v.as_str()) {
         Some(s) if s == want => {}
         other => anyhow::bail!(

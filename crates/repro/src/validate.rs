@@ -37,8 +37,14 @@ pub const MAX_PARTICLES: usize = 1 << 30;
 /// The worker threads `--threads` may ask for.
 pub const MAX_THREADS: usize = 1024;
 
-/// This machine's memory (bytes), from /proc/meminfo; 16 GiB where it cannot be read.
+/// This machine's memory (bytes), from /proc/meminfo (read once); 16 GiB where it cannot be
+/// read.
 pub fn machine_memory_bytes() -> f64 {
+    static MEMORY: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    *MEMORY.get_or_init(read_machine_memory)
+}
+
+fn read_machine_memory() -> f64 {
     std::fs::read_to_string("/proc/meminfo")
         .ok()
         .and_then(|text| {
@@ -353,26 +359,26 @@ pub fn parse_validated<T: Validate>(text: &str, file: &Path) -> Result<T, Config
 pub struct Checked {
     pub name: String,
     pub kind: String,
-    /// The number of `[[case]]`s, for the kinds that have them.
-    pub cases: Option<usize>,
+    /// The labels of the `[[case]]`s, for the kinds that have them.
+    pub cases: Option<Vec<String>>,
 }
 
 /// Parses and validates any experiment file, at both scales, without running it.
 pub fn check_file(file: &Path) -> Result<Checked, ConfigError> {
-    let text = std::fs::read_to_string(file).map_err(|source| ConfigError::Io {
-        file: file.to_owned(),
-        source,
-    })?;
-    check_text(&text, file)
+    check_text(&crate::config::read(file)?, file)
 }
 
 /// [`check_file`] on text already read (`file` names it in errors).
 pub fn check_text(text: &str, file: &Path) -> Result<Checked, ConfigError> {
     let meta = crate::config::parse_meta(text, file)?;
     let cases = match meta.kind.as_str() {
-        k if crate::ring_spreading::RING_KINDS.contains(&k) => {
-            Some(crate::ring_spreading::parse_ring(text, file)?.cases.len())
-        }
+        k if crate::ring_spreading::RING_KINDS.contains(&k) => Some(
+            crate::ring_spreading::parse_ring(text, file)?
+                .cases
+                .into_iter()
+                .map(|c| c.label)
+                .collect(),
+        ),
         "switch_values" => {
             crate::switch_values::parse(text, file)?;
             None
@@ -392,7 +398,9 @@ pub fn check_text(text: &str, file: &Path) -> Result<Checked, ConfigError> {
         "planet_disc" => Some(
             crate::planet_disc::PlanetExperiment::parse(text, file)?
                 .cases
-                .len(),
+                .into_iter()
+                .map(|c| c.label)
+                .collect(),
         ),
         other => {
             return Err(Checker::new(file).invalid(
@@ -406,28 +414,6 @@ pub fn check_text(text: &str, file: &Path) -> Result<Checked, ConfigError> {
         name: meta.name,
         kind: meta.kind,
         cases,
-    })
-}
-
-/// The case labels of a file, for the kinds that have cases (ring kinds, planet disc).
-pub fn case_labels(text: &str, file: &Path) -> Result<Option<Vec<String>>, ConfigError> {
-    let meta = crate::config::parse_meta(text, file)?;
-    Ok(match meta.kind.as_str() {
-        k if crate::ring_spreading::RING_KINDS.contains(&k) => Some(
-            crate::ring_spreading::parse_ring(text, file)?
-                .cases
-                .into_iter()
-                .map(|c| c.label)
-                .collect(),
-        ),
-        "planet_disc" => Some(
-            crate::planet_disc::PlanetExperiment::parse(text, file)?
-                .cases
-                .into_iter()
-                .map(|c| c.label)
-                .collect(),
-        ),
-        _ => None,
     })
 }
 
