@@ -54,6 +54,11 @@ enum Command {
         /// Replace the experiment file's seed.
         #[arg(long)]
         seed: Option<u64>,
+        /// Run every case with this many independent initial states drawn from the seed
+        /// (replaces `[experiment] seeds`), 1 to 1000; realisation k of a case is labelled
+        /// `LABEL #k`. The ring kinds (table2, table3, fig3).
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=repro::config::MAX_SEEDS as i64))]
+        seeds: Option<u32>,
         /// Output directory (default results/NAME).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -189,6 +194,16 @@ fn edit_distance(a: &str, b: &str) -> usize {
 
 fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
     let meta = repro::config::read_meta(file)?;
+    if opts.seeds.is_some_and(|n| n > 1)
+        && !repro::validate::ENSEMBLE_KINDS.contains(&meta.kind.as_str())
+    {
+        bail!(
+            "{}: --seeds: kind `{}` runs one realisation; ensembles are run by the kinds {:?}",
+            file.display(),
+            meta.kind,
+            repro::validate::ENSEMBLE_KINDS
+        );
+    }
     // A run is not lost at its end to an output folder it cannot write.
     let out = opts.output_dir(root, &meta.name);
     repro::validate::writable_dir(&out)?;
@@ -292,6 +307,7 @@ fn run() -> anyhow::Result<()> {
             scale,
             threads,
             seed,
+            seeds,
             out,
             cases,
             resume,
@@ -312,6 +328,7 @@ fn run() -> anyhow::Result<()> {
                 scale,
                 threads: threads.map(|t| t as usize),
                 seed,
+                seeds: seeds.map(|n| n as usize),
                 out,
                 progress: true,
                 cases: (!cases.is_empty()).then_some(cases),

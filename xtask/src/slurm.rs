@@ -24,6 +24,9 @@ pub struct SlurmOptions {
     pub scale: repro::Scale,
     #[arg(long)]
     pub seed: Option<u64>,
+    /// Realisations of each case (replaces `[experiment] seeds`); each is a task of its own.
+    #[arg(long, value_parser = clap::value_parser!(u32).range(1..=repro::config::MAX_SEEDS as i64))]
+    pub seeds: Option<u32>,
     #[arg(long)]
     pub partition: Option<String>,
     /// Each task's time limit, HH:MM:SS.
@@ -87,7 +90,23 @@ pub fn write(root: &Path, files: &[PathBuf], o: &SlurmOptions) -> anyhow::Result
         let text =
             std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
         let checked = repro::validate::check_text(&text, file)?;
-        let labels = checked.cases;
+        let seeds = o.seeds.map_or(checked.seeds, |n| n as usize);
+        if seeds > 1 && !repro::validate::ENSEMBLE_KINDS.contains(&checked.kind.as_str()) {
+            bail!(
+                "{}: --seeds: kind `{}` runs one realisation",
+                file.display(),
+                checked.kind
+            );
+        }
+        // One task per realisation of each case.
+        let labels = checked.cases.map(|labels| {
+            labels
+                .iter()
+                .flat_map(|l| {
+                    (0..seeds).map(move |k| repro::config::realisation_label(l, k, seeds))
+                })
+                .collect::<Vec<_>>()
+        });
         let mut out = match &o.out {
             Some(dir) if files.len() > 1 => dir.join(&checked.name),
             Some(dir) => dir.clone(),
@@ -103,6 +122,9 @@ pub fn write(root: &Path, files: &[PathBuf], o: &SlurmOptions) -> anyhow::Result
         let mut common = format!(" --scale {}", repro::merge::scale_name(o.scale));
         if let Some(seed) = o.seed {
             write!(common, " --seed {seed}")?;
+        }
+        if let Some(n) = o.seeds {
+            write!(common, " --seeds {n}")?;
         }
         let name = &checked.name;
         let header = |job: &str, output: &str| {

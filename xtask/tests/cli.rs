@@ -197,3 +197,42 @@ fn names_resolve_as_stems_or_files_and_a_typo_gets_the_nearest_name() {
         "{lines:?}"
     );
 }
+
+#[test]
+fn seeds_make_one_slurm_task_per_realisation_and_are_refused_where_a_kind_has_one() {
+    let dir = std::env::temp_dir().join(format!("sph-av-cli-seeds-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = dir.join("out");
+    let o = xtask(&[
+        "slurm",
+        "table2",
+        "--scale",
+        "ci",
+        "--seeds",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let array = std::fs::read_to_string(out.join("slurm/table2.array.sbatch")).unwrap();
+    // 10 cases × 3 realisations, each labelled `LABEL #k`; every task expands the same way.
+    assert!(
+        array.lines().any(|l| l == "#SBATCH --array=0-29"),
+        "{array}"
+    );
+    assert!(
+        array.contains("'α=1.0 B #3'") && array.contains("--seeds 3"),
+        "{array}"
+    );
+    let merge = std::fs::read_to_string(out.join("slurm/table2.merge.sbatch")).unwrap();
+    assert!(merge.contains("--seeds 3"), "{merge}");
+
+    let o = xtask(&["repro", "fig5", "--scale", "ci", "--seeds", "2"]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = stderr(&o);
+    assert!(e.contains("--seeds") && e.contains("planet_disc"), "{e}");
+    assert_eq!(e.lines().count(), 1, "{e}");
+    let o = xtask(&["repro", "table2", "--scale", "ci", "--seeds", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}

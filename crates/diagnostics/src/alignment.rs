@@ -141,6 +141,54 @@ pub fn alignments<const D: usize>(
     }
 }
 
+/// Smoothing lengths set by an exact neighbour count: 2h_i is the distance from particle i
+/// to its `neighbours`-th nearest other particle, so that the circle (sphere) of radius 2h_i
+/// holds exactly that many neighbours, the last on its edge (the "exact neighbour number"
+/// reading of a code's N_neigh; the engine's h instead follows the density,
+/// h = η (m/ρ)^(1/D), and holds N_neigh neighbours only on average). `guess` is any
+/// positive first radius per particle (e.g. the engine's h); the search widens from 2 guess
+/// by factors of 1.5 until enough particles are found. Ties are broken by distance only, so
+/// the result does not depend on the thread count.
+pub fn exact_count_smoothing_lengths<const D: usize>(
+    position: &[Vector<D>],
+    guess: &[f64],
+    neighbours: usize,
+) -> Vec<f64> {
+    assert!(
+        position.len() > neighbours,
+        "fewer particles than neighbours"
+    );
+    let tree = Tree::build(position, guess);
+    (0..position.len())
+        .into_par_iter()
+        .map_init(
+            || (Vec::new(), Vec::new()),
+            |(found, d2): &mut (Vec<u32>, Vec<f64>), i| {
+                let xi = position[i];
+                let mut radius = 2.0 * guess[i];
+                loop {
+                    found.clear();
+                    tree.gather(&xi, radius, found);
+                    // The particle itself is among the found.
+                    if found.len() > neighbours {
+                        break;
+                    }
+                    radius *= 1.5;
+                }
+                d2.clear();
+                d2.extend(
+                    found
+                        .iter()
+                        .filter(|&&j| j as usize != i)
+                        .map(|&j| (position[j as usize] - xi).norm_squared()),
+                );
+                d2.select_nth_unstable_by(neighbours - 1, f64::total_cmp);
+                0.5 * d2[neighbours - 1].sqrt()
+            },
+        )
+        .collect()
+}
+
 /// The sense of rotation of a disc from its total angular momentum about z: +1 anticlockwise.
 pub fn rotation_sense<const D: usize>(position: &[Vector<D>], velocity: &[Vector<D>]) -> f64 {
     let lz: f64 = position
@@ -149,4 +197,31 @@ pub fn rotation_sense<const D: usize>(position: &[Vector<D>], velocity: &[Vector
         .map(|(x, v)| x[0] * v[1] - x[1] * v[0])
         .sum();
     if lz >= 0.0 { 1.0 } else { -1.0 }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exact_count_h_on_a_square_lattice() {
+        // Unit lattice: around an interior point the other points lie at distances 1 (4 of
+        // them), √2 (4), 2 (4), √5 (8): the 8th neighbour is at √2, the 20th at √5.
+        let position: Vec<Vector<2>> = (0..21)
+            .flat_map(|i| (0..21).map(move |j| Vector::<2>::new(i as f64, j as f64)))
+            .collect();
+        let guess = vec![0.3; position.len()];
+        let centre = 10 * 21 + 10;
+        for (k, two_h) in [(8, 2f64.sqrt()), (20, 5f64.sqrt())] {
+            let h = exact_count_smoothing_lengths(&position, &guess, k);
+            assert!(
+                (2.0 * h[centre] - two_h).abs() < 1e-12,
+                "{k}: {}",
+                h[centre]
+            );
+        }
+        // A corner point has 2 neighbours at 1, 1 at √2, 2 at 2, 2 at √5: the 5th is at 2.
+        let h = exact_count_smoothing_lengths(&position, &guess, 5);
+        assert!((2.0 * h[0] - 2.0).abs() < 1e-12);
+    }
 }

@@ -59,3 +59,18 @@ pub fn radial_moments<const D: usize>(position: &[Vector<D>], mass: &[f64]) -> (
 pub fn effective_viscosity(variance_start: f64, variance_end: f64, duration: f64) -> f64 {
     (variance_end - variance_start) / (6.0 * duration)
 }
+
+/// The constant K of the AV's effective viscosity ν = α c h / K (Murray 1996; Artymowicz &
+/// Lubow 1994): K = α c h / ν_eff for an AV multiplier α, sound speed c and smoothing length
+/// h. Murray's continuum limit gives K = 8 in 2D (and 10 in 3D) for the M4 kernel with AV on
+/// every pair and β = 0; AV only between approaching pairs, or a switch that lowers α,
+/// raises it. Any consistent units.
+pub fn viscosity_constant(alpha: f64, sound_speed: f64, smoothing_length: f64, nu: f64) -> f64 {
+    alpha * sound_speed * smoothing_length / nu
+}
+
+/// The Shakura-Sunyaev α of a kinematic viscosity ν in gas of sound speed c at angular
+/// velocity Ω: ν = α_SS c H with H = c/Ω, so α_SS = ν Ω / c². Any consistent units.
+pub fn shakura_sunyaev_alpha(nu: f64, sound_speed: f64, angular_velocity: f64) -> f64 {
+    nu * angular_velocity / (sound_speed * sound_speed)
+}

@@ -3,6 +3,7 @@
 //! δA± through the run when the file has an `[alignments]` table; the no-pressure rows of
 //! Table 3 are the runs of Table 2, taken from the run cache in `repro all`.
 
+use crate::ensemble::Realised;
 use crate::paper;
 use crate::ring_spreading::{self, RingExperiment};
 use crate::ring_spreading::{RingCaseResult, measure_alignments, read_back_result};
@@ -40,9 +41,8 @@ fn run_resuming(
     root: &Path,
     opts: &RunOptions,
 ) -> anyhow::Result<(RingExperiment, Vec<RingCaseResult>, PathBuf)> {
-    let mut exp: RingExperiment = ring_spreading::load_ring(file)?.at_scale(opts.scale);
-    crate::runner::select_cases(&mut exp.cases, |c| &c.label, &opts.cases, file)?;
-    let seed = opts.seed.unwrap_or(exp.experiment.seed);
+    let exp = ring_spreading::prepare(file, opts)?;
+    let seed = exp.experiment.seed;
     let out = opts.output_dir(root, &exp.experiment.name);
     let mut done = HashMap::new();
     let mut earlier_wall = 0.0;
@@ -156,6 +156,13 @@ fn read_finished(
         column("prograde_pct_neighbours_only")?,
         column("retrograde_pct_neighbours_only")?,
     );
+    let exact = [
+        "prograde_pct_exact_count_h",
+        "retrograde_pct_exact_count_h",
+        "prograde_pct_neighbours_only_exact_count_h",
+        "retrograde_pct_neighbours_only_exact_count_h",
+    ]
+    .map(|name| column(name).ok());
     // The measured fraction is not in the table; the reports do not use it.
     let reading = |prograde_percent, retrograde_percent| Alignments {
         prograde_percent,
@@ -182,7 +189,7 @@ fn read_finished(
             untimed_updates: 0,
             step_criteria: timing.step_criteria,
         };
-        let result = read_back_result(
+        let mut result = read_back_result(
             exp,
             case,
             rows.iter().map(|&k| t[k]).collect(),
@@ -192,6 +199,11 @@ fn read_finished(
             timing.wall_seconds,
             stats,
         );
+        if let [Some(xp), Some(xm), Some(xp1), Some(xm1)] = &exact {
+            let k = rows[0];
+            result.initial_alignments_exact_count_h =
+                Some([reading(xp[k], xm[k]), reading(xp1[k], xm1[k])]);
+        }
         done.insert(case.label.clone(), result);
     }
     Ok((done, Some(record)))
@@ -209,11 +221,9 @@ pub fn table3_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
             .then(|| paper::table3_alignments(r.alpha, r.pressure, &r.switch))
             .flatten()
     };
-    DataFrame::new_infer_height(vec![
-        Column::new(
-            "case".into(),
-            results.iter().map(|r| r.label.clone()).collect::<Vec<_>>(),
-        ),
+    let exact = |r: &RingCaseResult, k: usize| r.initial_alignments_exact_count_h.map(|a| a[k]);
+    let mut columns = crate::report::identity_columns(results);
+    columns.extend([
         col("alpha", &|r| Some(r.alpha)),
         Column::new(
             "pressure".into(),
@@ -239,69 +249,131 @@ pub fn table3_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
         col("initial_retrograde_pct", &|r| {
             first(r, 0).map(|a| a.retrograde_percent)
         }),
+        col("initial_prograde_pct_exact_count_h", &|r| {
+            exact(r, 0).map(|a| a.prograde_percent)
+        }),
+        col("initial_retrograde_pct_exact_count_h", &|r| {
+            exact(r, 0).map(|a| a.retrograde_percent)
+        }),
         col("paper_prograde_pct", &|r| paper_of(r).map(|p| p.0)),
         col("paper_retrograde_pct", &|r| paper_of(r).map(|p| p.1)),
         col("wall_time_s", &|r| Some(r.wall_seconds)),
-    ])
+    ]);
+    DataFrame::new_infer_height(columns)
 }
 
-/// δA± of every case at every measurement, both readings, in long form.
+/// δA± of every case at every measurement, both readings, in long form; at the first
+/// measurement (t = 0) also δA± with h from the exact neighbour count (NaN at later times).
 pub fn alignment_time_series(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
-    let mut cols: [Vec<f64>; 5] = Default::default();
-    let mut case = Vec::new();
+    let mut cols: [Vec<f64>; 9] = Default::default();
+    let (mut case, mut file_case, mut realisation) = (Vec::new(), Vec::new(), Vec::new());
     for r in results {
-        for (t, a) in r.alignment_times_years.iter().zip(&r.alignments) {
+        for (k, (t, a)) in r
+            .alignment_times_years
+            .iter()
+            .zip(&r.alignments)
+            .enumerate()
+        {
             case.push(r.label.clone());
+            file_case.push(r.case_label().to_owned());
+            realisation.push(r.realisation as u64 + 1);
             cols[0].push(*t);
             cols[1].push(a[0].prograde_percent);
             cols[2].push(a[0].retrograde_percent);
             cols[3].push(a[1].prograde_percent);
             cols[4].push(a[1].retrograde_percent);
+            let exact = r.initial_alignments_exact_count_h.filter(|_| k == 0);
+            let nan = |f: fn(&[Alignments; 2]) -> f64| exact.as_ref().map_or(f64::NAN, f);
+            cols[5].push(nan(|e| e[0].prograde_percent));
+            cols[6].push(nan(|e| e[0].retrograde_percent));
+            cols[7].push(nan(|e| e[1].prograde_percent));
+            cols[8].push(nan(|e| e[1].retrograde_percent));
         }
     }
-    let [t, p, m, p1, m1] = cols;
+    let [t, p, m, p1, m1, xp, xm, xp1, xm1] = cols;
     DataFrame::new_infer_height(vec![
         Column::new("case".into(), case),
+        Column::new("file_case".into(), file_case),
+        Column::new("realisation".into(), realisation),
         Column::new("t_yr".into(), t),
         Column::new("prograde_pct".into(), p),
         Column::new("retrograde_pct".into(), m),
         Column::new("prograde_pct_neighbours_only".into(), p1),
         Column::new("retrograde_pct_neighbours_only".into(), m1),
+        Column::new("prograde_pct_exact_count_h".into(), xp),
+        Column::new("retrograde_pct_exact_count_h".into(), xm),
+        Column::new("prograde_pct_neighbours_only_exact_count_h".into(), xp1),
+        Column::new("retrograde_pct_neighbours_only_exact_count_h".into(), xm1),
     ])
 }
 
-/// The markdown Table 3: ours (both readings) beside the paper's.
+/// The markdown Table 3: ours (both readings) beside the paper's, one row per case (with
+/// several realisations: mean ± standard error), the initial baseline under both definitions
+/// of h, and the paper's orderings of the excess judged against the scatter.
 pub fn table3_markdown(
     exp: &RingExperiment,
     results: &[RingCaseResult],
     scale: crate::Scale,
 ) -> String {
+    use crate::ensemble::{cell, range, values};
+    let groups = crate::ensemble::by_case(results);
+    let n = groups.iter().map(Vec::len).max().unwrap_or(1);
     let mut s = format!(
-        "# Table 3: prograde (δA+) and retrograde (δA−) alignments ({} particles, {} yr, scale `{}`)\n\n",
+        "# {} ({} particles, {} yr, scale `{}`, {} realisation{})\n\n",
+        exp.experiment.description,
         exp.ring.particles,
         exp.physics.duration_years,
-        match scale {
-            crate::Scale::Ci => "ci",
-            crate::Scale::Paper => "paper",
-        }
+        crate::merge::scale_name(scale),
+        n,
+        if n == 1 { "" } else { "s" }
     );
-    if let Some(a) = results.first().and_then(|r| r.alignments.first()) {
+    let f1 = |v: f64| format!("{v:.1}");
+    // Every case of realisation k starts from the same ring: the baseline is the first case's.
+    if let Some(g) = groups.first().filter(|g| !g[0].alignments.is_empty()) {
         let (p0, m0) = paper::TABLE3_INITIAL;
+        let first = |k: usize, f: fn(&Alignments) -> f64| {
+            values(g, |r: &RingCaseResult| {
+                r.alignments.first().map_or(f64::NAN, |a| f(&a[k]))
+            })
+        };
+        let exact = |k: usize, f: fn(&Alignments) -> f64| {
+            values(g, |r: &RingCaseResult| {
+                r.initial_alignments_exact_count_h
+                    .map_or(f64::NAN, |a| f(&a[k]))
+            })
+        };
+        let pro = |a: &Alignments| a.prograde_percent;
+        let retro = |a: &Alignments| a.retrograde_percent;
         s.push_str(&format!(
-            "Initial random ring: δA+ = {:.1} %, δA− = {:.1} % with the particle in its group \
-             (paper: {p0} %, {m0} %); {:.1} %, {:.1} % with neighbours only.\n\n",
-            a[0].prograde_percent,
-            a[0].retrograde_percent,
-            a[1].prograde_percent,
-            a[1].retrograde_percent
+            "Initial random ring (paper: {p0} % prograde, {m0} % retrograde):\n\n\
+             | h of the measurement | δA+ (particle in its group) | δA− | δA+ (neighbours only) | δA− |\n\
+             |---|---|---|---|---|\n\
+             | the engine's, from the density (h = η (m/ρ)^½) | {} | {} | {} | {} |\n\
+             | exact count: 2h encloses {} neighbours | {} | {} | {} | {} |\n\n",
+            cell(&first(0, pro), f1),
+            cell(&first(0, retro), f1),
+            cell(&first(1, pro), f1),
+            cell(&first(1, retro), f1),
+            exp.numerics.neighbours.round(),
+            cell(&exact(0, pro), f1),
+            cell(&exact(0, retro), f1),
+            cell(&exact(1, pro), f1),
+            cell(&exact(1, retro), f1),
         ));
     }
-    s.push_str("| α | pressure | switch | δA+ paper | δA+ ours | δA− paper | δA− ours | excess paper | excess ours | δA+ / δA− neighbours only | wall (s) |\n");
-    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|\n");
-    for r in results {
-        let Some(a) = r.alignments.last() else {
+    s.push_str("| α | pressure | switch | δA+ paper | δA+ ours | δA− paper | δA− ours | excess paper | excess ours | excess range | δA+ / δA− neighbours only | wall (s) |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for g in &groups {
+        let r = g[0];
+        if r.alignments.is_empty() {
             continue;
+        }
+        let last = |k: usize, f: fn(&Alignments) -> f64| {
+            values(g, |r: &RingCaseResult| {
+                r.alignments.last().map_or(f64::NAN, |a| f(&a[k]))
+            })
         };
+        let excess = values(g, excess_of);
         let paper = (!r.ours && !r.av_only_where_converging)
             .then(|| paper::table3_alignments(r.alpha, r.pressure, &r.switch))
             .flatten();
@@ -311,28 +383,50 @@ pub fn table3_markdown(
         } else {
             r.switch.clone()
         };
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         s.push_str(&format!(
-            "| {:.1} | {} | {} | {} | {:.1} | {} | {:.1} | {} | {:+.1} | {:.1} / {:.1} | {:.0} |\n",
+            "| {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} / {:.1} | {:.0} |\n",
             r.alpha,
             if r.pressure { "yes" } else { "no" },
             switch,
             show(paper.map(|p| p.0)),
-            a[0].prograde_percent,
+            cell(&last(0, |a| a.prograde_percent), f1),
             show(paper.map(|p| p.1)),
-            a[0].retrograde_percent,
+            cell(&last(0, |a| a.retrograde_percent), f1),
             paper.map_or("—".to_owned(), |p| format!("{:+.0}", p.0 - p.1)),
-            a[0].prograde_percent - a[0].retrograde_percent,
-            a[1].prograde_percent,
-            a[1].retrograde_percent,
-            r.wall_seconds,
+            cell(&excess, |v| format!("{v:+.1}")),
+            range(&excess, |v| format!("{v:+.1}")),
+            mean(&last(1, |a| a.prograde_percent)),
+            mean(&last(1, |a| a.retrograde_percent)),
+            mean(&values(g, |r: &RingCaseResult| r.wall_seconds)),
         ));
     }
     s.push_str(
         "\nδA± in % of all particles at the end of the run; a particle's group is the particle \
          and its neighbours within 0.5 h (columns \"ours\") or the neighbours only (last \
-         column); cc > 0.5 prograde, cc < −0.5 retrograde. Excess = δA+ − δA−.\n",
+         column); cc > 0.5 prograde, cc < −0.5 retrograde. Excess = δA+ − δA−.",
     );
+    if n > 1 {
+        s.push_str(
+            " With several realisations: mean ± standard error, the range the smallest and \
+             largest excess; the neighbours-only column and the wall time are means.",
+        );
+    }
+    s.push('\n');
+    s.push_str(&crate::ensemble::orderings_markdown(
+        results,
+        paper::TABLE3_ORDERINGS,
+        &[("excess δA+ − δA− (points)", &excess_of)],
+        |v| format!("{v:.1}"),
+    ));
     s
+}
+
+/// δA+ − δA− at the end of a run (particle in its group), NaN without measurements.
+fn excess_of(r: &RingCaseResult) -> f64 {
+    r.alignments.last().map_or(f64::NAN, |a| {
+        a[0].prograde_percent - a[0].retrograde_percent
+    })
 }
 
 /// Runs a Table 3 (`alignments`) experiment and writes table3.{csv,parquet,md}, the

@@ -55,6 +55,48 @@ pub struct Meta {
     /// Experiment kind; selects the runner.
     pub kind: String,
     pub seed: u64,
+    /// Independent realisations of every case (initial states drawn from `seed`, see
+    /// [`crate::rng::realisation_seed`]); 1 when absent. `--seeds` overrides it.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub seeds: usize,
+}
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
+}
+
+/// Most realisations a file or `--seeds` may ask for.
+pub const MAX_SEEDS: usize = 1000;
+
+impl Meta {
+    /// Checks `seeds`: in [1, MAX_SEEDS], and 1 for kinds that run one realisation.
+    pub fn check_seeds(&self, c: &Checker, kind_has_ensembles: bool) -> Result<(), ConfigError> {
+        c.count("experiment.seeds", self.seeds, 1, MAX_SEEDS)?;
+        if self.seeds > 1 && !kind_has_ensembles {
+            return Err(c.invalid(
+                "experiment.seeds",
+                self.seeds.to_string(),
+                format!("1 for kind `{}` (it runs one realisation)", self.kind),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The label of realisation `index` (0-based) of a case labelled `label` in an ensemble of
+/// `of`: the label itself for a single realisation, else `label #k` with k = index + 1.
+/// (`#` is not allowed in a file's labels, so these never collide with one; in file names
+/// it becomes `.`, see [`crate::validate::file_label`].)
+pub fn realisation_label(label: &str, index: usize, of: usize) -> String {
+    if of <= 1 {
+        label.to_owned()
+    } else {
+        format!("{label} #{}", index + 1)
+    }
 }
 
 /// `[ring]`: the initial ring (Sect. 6.1).

@@ -9,6 +9,7 @@
 
 pub mod alignments;
 pub mod config;
+pub mod ensemble;
 pub mod ic;
 pub mod merge;
 pub mod paper;

@@ -122,3 +122,128 @@ pub fn table3_alignments(alpha: f64, pressure: bool, switch: &str) -> Option<(f6
         .find(|r| (r.0 - alpha).abs() < 1e-9 && r.1 == pressure && r.2 == switch)
         .map(|r| (r.3, r.4))
 }
+
+/// A row of Table 2 or 3 as an ordering names it.
+#[derive(Debug, Clone, Copy)]
+pub struct Row {
+    pub alpha: f64,
+    pub switch: &'static str,
+    /// Table 3's pressure column (Table 2 has none: false).
+    pub pressure: bool,
+}
+
+/// An ordering the paper states between two rows of a table: `higher` has the larger value
+/// of the table's measure (δΣ in Table 2, the excess δA+ − δA− in Table 3).
+#[derive(Debug, Clone, Copy)]
+pub struct Ordering {
+    /// Where the paper says it, and what it says.
+    pub claim: &'static str,
+    pub higher: Row,
+    pub lower: Row,
+}
+
+const fn row(alpha: f64, switch: &'static str, pressure: bool) -> Row {
+    Row {
+        alpha,
+        switch,
+        pressure,
+    }
+}
+
+/// The orderings of Table 2 (Sect. 6.1: "the ring spread more quickly ... with increasing
+/// values of α"; "implementing B and keeping α = 1.0 ... giving a smaller δΣ than that
+/// obtained when α was reduced to 0.1"; "TDV worked slightly less well, δΣ being larger than
+/// for B"; Sect. 7: with NK "the ring did not spread at all").
+pub const TABLE2_ORDERINGS: &[Ordering] = &[
+    Ordering {
+        claim: "δΣ rises with α (Sect. 6.1)",
+        higher: row(0.1, "None", false),
+        lower: row(0.0, "None", false),
+    },
+    Ordering {
+        claim: "δΣ rises with α (Sect. 6.1)",
+        higher: row(0.5, "None", false),
+        lower: row(0.1, "None", false),
+    },
+    Ordering {
+        claim: "δΣ rises with α (Sect. 6.1)",
+        higher: row(1.0, "None", false),
+        lower: row(0.5, "None", false),
+    },
+    Ordering {
+        claim: "B lowers δΣ at α = 1 (Table 2)",
+        higher: row(1.0, "None", false),
+        lower: row(1.0, "B", false),
+    },
+    Ordering {
+        claim: "TDV lowers δΣ at α = 1 (Table 2)",
+        higher: row(1.0, "None", false),
+        lower: row(1.0, "TDV", false),
+    },
+    Ordering {
+        claim: "B at α = 1 below no switch at α = 0.1 (Sect. 6.1)",
+        higher: row(0.1, "None", false),
+        lower: row(1.0, "B", false),
+    },
+    Ordering {
+        claim: "TDV above B (Sect. 6.1)",
+        higher: row(1.0, "TDV", false),
+        lower: row(1.0, "B", false),
+    },
+    Ordering {
+        claim: "NK lowest: below B (Sect. 7)",
+        higher: row(1.0, "B", false),
+        lower: row(1.0, "NK", false),
+    },
+    Ordering {
+        claim: "NK lowest: below TDV (Sect. 7)",
+        higher: row(1.0, "TDV", false),
+        lower: row(1.0, "NK", false),
+    },
+];
+
+/// The orderings of Table 3 in the excess δA+ − δA−, without and with pressure (Sect. 6.2:
+/// AV "even at quite a low level" builds an excess; Sects. 7-8 and the numbers of Table 3:
+/// none > TDV > B > NK at α = 1).
+pub const TABLE3_ORDERINGS: &[Ordering] = &[
+    Ordering {
+        claim: "AV builds an excess (Sect. 6.2)",
+        higher: row(0.1, "None", false),
+        lower: row(0.0, "None", false),
+    },
+    Ordering {
+        claim: "TDV lowers the excess (Table 3)",
+        higher: row(1.0, "None", false),
+        lower: row(1.0, "TDV", false),
+    },
+    Ordering {
+        claim: "B below TDV (Table 3)",
+        higher: row(1.0, "TDV", false),
+        lower: row(1.0, "B", false),
+    },
+    Ordering {
+        claim: "NK below B (Sect. 7)",
+        higher: row(1.0, "B", false),
+        lower: row(1.0, "NK", false),
+    },
+    Ordering {
+        claim: "AV builds an excess, with pressure (Sect. 6.2)",
+        higher: row(0.1, "None", true),
+        lower: row(0.0, "None", true),
+    },
+    Ordering {
+        claim: "TDV lowers the excess, with pressure (Table 3)",
+        higher: row(1.0, "None", true),
+        lower: row(1.0, "TDV", true),
+    },
+    Ordering {
+        claim: "B below TDV, with pressure (Table 3)",
+        higher: row(1.0, "TDV", true),
+        lower: row(1.0, "B", true),
+    },
+    Ordering {
+        claim: "NK below B, with pressure (Sect. 7)",
+        higher: row(1.0, "B", true),
+        lower: row(1.0, "NK", true),
+    },
+];

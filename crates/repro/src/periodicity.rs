@@ -93,6 +93,7 @@ impl PeriodicityExperiment {
     /// Checks every value against its allowed range.
     fn check(&self, c: &Checker) -> Result<(), ConfigError> {
         c.name(&self.experiment.name)?;
+        self.experiment.check_seeds(c, false)?;
         self.disc.validate(c)?;
         let p = &self.physics;
         validate_gas(c, "physics", p.temperature, p.mean_molecular_weight)?;

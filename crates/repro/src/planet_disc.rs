@@ -144,6 +144,7 @@ impl PlanetExperiment {
     /// Checks every value against its allowed range.
     fn check(&self, c: &Checker) -> Result<(), ConfigError> {
         c.name(&self.experiment.name)?;
+        self.experiment.check_seeds(c, false)?;
         self.disc.validate(c)?;
         let p = &self.planet;
         c.real(

@@ -80,12 +80,43 @@ where
     DB::ErrorType: 'static,
 {
     area.fill(&WHITE)?;
+    // One curve per case: the mean over its realisations, with a band of ±1 standard
+    // deviation when there are several.
+    let groups = crate::ensemble::by_case(results);
+    type Curve<'r> = (
+        &'r RingCaseResult,
+        Vec<(f64, f64)>,
+        Vec<(f64, f64, f64)>,
+        usize,
+    );
+    let curves: Vec<Curve> = groups
+        .iter()
+        .map(|g| {
+            let series: Vec<Vec<(f64, f64)>> = g.iter().map(|r| (what.value)(r)).collect();
+            let len = series.iter().map(Vec::len).min().unwrap_or(0);
+            let (mut mean, mut band) = (Vec::new(), Vec::new());
+            for k in 0..len {
+                let ys: Vec<f64> = series.iter().map(|s| s[k].1).collect();
+                let e = diagnostics::stats::Ensemble::of(&ys);
+                mean.push((series[0][k].0, e.mean));
+                if e.n > 1 {
+                    let sd = e.standard_deviation;
+                    band.push((series[0][k].0, e.mean - sd, e.mean + sd));
+                }
+            }
+            (g[0], mean, band, g.len())
+        })
+        .collect();
     let (mut lo, mut hi, mut t_end) = (f64::INFINITY, f64::NEG_INFINITY, 1.0_f64);
-    for r in results {
-        for (t, y) in (what.value)(r) {
+    for (_, mean, band, _) in &curves {
+        for &(t, y) in mean {
             lo = lo.min(y);
             hi = hi.max(y);
             t_end = t_end.max(t);
+        }
+        for &(_, a, b) in band {
+            lo = lo.min(a);
+            hi = hi.max(b);
         }
     }
     let pad = 0.05 * (hi - lo).max(1e-3);
@@ -112,22 +143,37 @@ where
         )
     };
     let mut setups = Vec::new();
-    for r in results {
+    for (r, _, _, _) in &curves {
         if !setups.contains(&setup_of(r)) {
             setups.push(setup_of(r));
         }
     }
-    for r in results {
+    for (r, points, band, n) in curves {
         let k = setups.iter().position(|s| *s == setup_of(r)).unwrap_or(0);
         let color = PALETTE[k % PALETTE.len()];
-        let points = (what.value)(r);
+        if !band.is_empty() {
+            let outline: Vec<(f64, f64)> = band
+                .iter()
+                .map(|&(t, a, _)| (t, a))
+                .chain(band.iter().rev().map(|&(t, _, b)| (t, b)))
+                .collect();
+            chart.draw_series(std::iter::once(Polygon::new(
+                outline,
+                color.mix(0.18).filled(),
+            )))?;
+        }
         let drawn = if r.pressure {
             chart.draw_series(DashedLineSeries::new(points, 8, 5, color.stroke_width(2)))?
         } else {
             chart.draw_series(LineSeries::new(points, color.stroke_width(2)))?
         };
         let dashed = r.pressure;
-        drawn.label(case_label(r)).legend(move |(x, y)| {
+        let label = if n > 1 {
+            format!("{} (mean of {n}, band ±1 s.d.)", case_label(r))
+        } else {
+            case_label(r)
+        };
+        drawn.label(label).legend(move |(x, y)| {
             let end = if dashed { x + 9 } else { x + 20 };
             PathElement::new(vec![(x, y), (end, y)], color.stroke_width(2))
         });
@@ -289,13 +335,15 @@ where
     Ok(())
 }
 
-/// Σ(R) at start and end for α = 1 without a switch and with NK (whichever exist).
+/// Σ(R) at start and end for α = 1 without a switch and with NK (whichever exist), of the
+/// first realisation.
 pub fn profiles(results: &[RingCaseResult], stem: &Path) -> anyhow::Result<()> {
     register_font();
     let chosen: Vec<&RingCaseResult> = results
         .iter()
         .filter(|r| {
-            (r.alpha - 1.0).abs() < 1e-9
+            r.realisation == 0
+                && (r.alpha - 1.0).abs() < 1e-9
                 && (r.switch == "None" || r.switch == "NK")
                 && !r.av_only_where_converging
         })

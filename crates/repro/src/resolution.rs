@@ -44,6 +44,7 @@ pub struct ResolutionExperiment {
 impl Validate for ResolutionExperiment {
     fn validate(&self, c: &Checker) -> Result<(), ConfigError> {
         c.name(&self.experiment.name)?;
+        self.experiment.check_seeds(c, false)?;
         c.count("study.members (length)", self.study.members.len(), 2, 20)?;
         for (k, m) in self.study.members.iter().enumerate() {
             c.name(m).map_err(|_| {

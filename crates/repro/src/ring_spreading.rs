@@ -60,6 +60,21 @@ pub struct Case {
     /// True for rows the paper does not have.
     #[serde(default)]
     pub ours: bool,
+    /// The label of the file's case this is a realisation of (the same as `label` for a
+    /// single realisation); set by [`RingExperiment::with_realisations`].
+    #[serde(skip)]
+    pub case_label: String,
+    /// Which realisation (0-based): its initial state is drawn from
+    /// [`crate::rng::realisation_seed`] of the experiment's seed and this index.
+    #[serde(skip)]
+    pub realisation: usize,
+}
+
+impl Case {
+    /// The label and its case's label, for [`crate::runner::select_cases`].
+    pub fn names(&self) -> [&str; 2] {
+        [&self.label, &self.case_label]
+    }
 }
 
 /// `[alignments]`: measure δA± (Sect. 6.2) through the run.
@@ -122,7 +137,25 @@ pub const RING_KINDS: &[&str] = &["ring_spreading", "alignments", "alignment_map
 /// Parses and validates a ring-layout experiment from text (`file` names it in errors), at
 /// the paper's scale and at the CI scale.
 pub fn parse_ring(text: &str, file: &Path) -> Result<RingExperiment, ConfigError> {
-    crate::validate::parse_validated(text, file)
+    let mut exp: RingExperiment = crate::validate::parse_validated(text, file)?;
+    for c in &mut exp.cases {
+        c.case_label = c.label.clone();
+    }
+    Ok(exp)
+}
+
+/// The experiment a run makes: the file at the options' scale, with the options' seed and
+/// number of realisations (`--seed`, `--seeds`), and only the cases `--case` selects (by
+/// label or by the case a realisation belongs to).
+pub fn prepare(file: &Path, opts: &crate::runner::RunOptions) -> anyhow::Result<RingExperiment> {
+    let file_exp = load_ring(file)?.at_scale(opts.scale);
+    let n = opts.seeds.unwrap_or(file_exp.experiment.seeds);
+    let mut exp = file_exp.with_realisations(n);
+    if let Some(seed) = opts.seed {
+        exp.experiment.seed = seed;
+    }
+    crate::runner::select_cases(&mut exp.cases, Case::names, &opts.cases, file)?;
+    Ok(exp)
 }
 
 impl crate::validate::Validate for RingExperiment {
@@ -151,6 +184,8 @@ impl RingExperiment {
             ));
         }
         c.name(&self.experiment.name)?;
+        self.experiment
+            .check_seeds(c, crate::validate::ENSEMBLE_KINDS.contains(&kind))?;
         if kind != "ring_spreading" && self.alignments.is_none() {
             return Err(c.invalid(
                 "alignments",
@@ -214,6 +249,27 @@ impl RingExperiment {
         Ok(())
     }
 
+    /// The experiment with `n` realisations of each case (realisation k of case `L` labelled
+    /// `L #k` when n > 1, [`crate::config::realisation_label`]), in the file's order of
+    /// cases, realisations of one case together.
+    pub fn with_realisations(&self, n: usize) -> RingExperiment {
+        let mut e = self.clone();
+        e.experiment.seeds = n;
+        e.cases = self
+            .cases
+            .iter()
+            .flat_map(|c| {
+                (0..n).map(move |k| Case {
+                    label: crate::config::realisation_label(&c.label, k, n),
+                    case_label: c.label.clone(),
+                    realisation: k,
+                    ..c.clone()
+                })
+            })
+            .collect();
+        e
+    }
+
     /// The experiment at a scale: the CI scale replaces what `[scale.ci]` gives.
     pub fn at_scale(&self, scale: Scale) -> RingExperiment {
         let mut e = self.clone();
@@ -234,6 +290,14 @@ impl RingExperiment {
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct RingCaseResult {
     pub label: String,
+    /// The file's case this is a realisation of, which realisation (0-based) and the seed
+    /// its initial state was drawn from.
+    #[serde(default)]
+    pub case_label: String,
+    #[serde(default)]
+    pub realisation: usize,
+    #[serde(default)]
+    pub seed: u64,
     pub alpha: f64,
     pub switch: String,
     pub av_only_where_converging: bool,
@@ -244,6 +308,9 @@ pub struct RingCaseResult {
     pub radial_variance: Vec<f64>,
     /// Mean AV multiplier f over all particles at each sample.
     pub mean_multiplier: Vec<f64>,
+    /// Mass-weighted mean smoothing length h̄ (au) at each sample.
+    #[serde(default)]
+    pub mean_smoothing_length: Vec<f64>,
     pub profile_start: Profile,
     pub profile_end: Profile,
     pub delta_sigma: f64,
@@ -252,12 +319,23 @@ pub struct RingCaseResult {
     pub variance_growth: f64,
     /// ν_eff = Δs²/(6t) in au²/yr.
     pub effective_viscosity: f64,
+    /// K = α c h̄ / ν_eff with the run-averaged h̄ ([`ring::viscosity_constant`]).
+    #[serde(default)]
+    pub viscosity_constant: f64,
+    /// The Shakura-Sunyaev α of ν_eff at the ring's radius ([`ring::shakura_sunyaev_alpha`]).
+    #[serde(default)]
+    pub alpha_ss: f64,
     pub wall_seconds: f64,
     pub stats: StepStats,
     /// Times (yr) of the alignment measurements (empty without `[alignments]`).
     pub alignment_times_years: Vec<f64>,
     /// δA± at those times, both readings: [particle included, neighbours only].
     pub alignments: Vec<[Alignments; 2]>,
+    /// δA± of the initial state with h from an exact neighbour count
+    /// ([`alignment::exact_count_smoothing_lengths`]) instead of the engine's density-based
+    /// h, both readings; `None` without `[alignments]`.
+    #[serde(default)]
+    pub initial_alignments_exact_count_h: Option<[Alignments; 2]>,
     /// The final positions and smoothing lengths (kept in memory for maps).
     #[serde(with = "vectors")]
     pub final_position: Vec<Vector<2>>,
@@ -268,6 +346,26 @@ pub struct RingCaseResult {
     /// read back from an earlier run's tables.
     #[serde(skip)]
     pub final_snapshot: Option<Arc<crate::snapshot::ParticleSnapshot>>,
+}
+
+impl crate::ensemble::Realised for RingCaseResult {
+    fn case_label(&self) -> &str {
+        if self.case_label.is_empty() {
+            &self.label
+        } else {
+            &self.case_label
+        }
+    }
+    fn realisation(&self) -> usize {
+        self.realisation
+    }
+    fn is_row(&self, row: &crate::paper::Row) -> bool {
+        !self.ours
+            && !self.av_only_where_converging
+            && (self.alpha - row.alpha).abs() < 1e-9
+            && self.switch == row.switch
+            && self.pressure == row.pressure
+    }
 }
 
 /// 2D vectors as pairs, for serde.
@@ -328,6 +426,7 @@ pub fn run_case(
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<RingCaseResult> {
     let r = &exp.ring;
+    let seed = crate::rng::realisation_seed(seed, case.realisation);
     let (pos, vel, mass) = gaussian_ring(r, seed);
     let h0 = crate::ic::ring_initial_h(r, exp.numerics.neighbours, mass[0]);
     let particles = Particles::new(pos, vel, mass, h0)?;
@@ -354,6 +453,17 @@ pub fn run_case(
         s.particles.av_multiplier.iter().sum::<f64>() / s.particles.len() as f64
     };
     let mut mean_multiplier = vec![mean_f(&sim)];
+    let mean_h = |s: &Simulation<2>| {
+        let p = &s.particles;
+        let m: f64 = p.mass.iter().sum();
+        p.mass
+            .iter()
+            .zip(&p.smoothing_length)
+            .map(|(m, h)| m * h)
+            .sum::<f64>()
+            / m
+    };
+    let mut mean_smoothing_length = vec![mean_h(&sim)];
     let sense = alignment::rotation_sense(&sim.particles.position, &sim.particles.velocity);
     let align_every = exp
         .alignments
@@ -372,6 +482,12 @@ pub fn run_case(
         }
     };
     measure(&sim, 0.0);
+    let initial_alignments_exact_count_h = exp.alignments.as_ref().map(|a| {
+        let p = &sim.particles;
+        let count = exp.numerics.neighbours.round() as usize;
+        let h = alignment::exact_count_smoothing_lengths(&p.position, &p.smoothing_length, count);
+        measure_alignments(a, &p.position, &h, sense)
+    });
     for k in 1..=blocks {
         if crate::runner::stop_requested() {
             return Err(CaseStopped {
@@ -386,6 +502,7 @@ pub fn run_case(
         sigma_max.push(profile(&sim).maximum());
         variance.push(ring::radial_moments(&sim.particles.position, &sim.particles.mass).1);
         mean_multiplier.push(mean_f(&sim));
+        mean_smoothing_length.push(mean_h(&sim));
         if align_every.is_some_and(|e| k % e == 0 || k == blocks) {
             measure(&sim, k as f64 * exp.numerics.sample_interval_years);
         }
@@ -396,8 +513,14 @@ pub fn run_case(
     let profile_end = profile(&sim);
     let duration = *times.last().unwrap_or(&0.0);
     let (v0, v1) = (variance[0], *variance.last().unwrap_or(&variance[0]));
+    let nu = ring::effective_viscosity(v0, v1, duration);
+    let (c, omega) = sound_speed_and_angular_velocity(exp);
+    let h_bar = mean_smoothing_length.iter().sum::<f64>() / mean_smoothing_length.len() as f64;
     Ok(RingCaseResult {
         label: case.label.clone(),
+        case_label: case.case_label.clone(),
+        realisation: case.realisation,
+        seed,
         alpha: case.alpha,
         switch: case.switch.label().to_owned(),
         av_only_where_converging: cfg_gate(exp, case),
@@ -409,17 +532,26 @@ pub fn run_case(
         ),
         delta_sigma_trend: ring::delta_sigma_trend_percent(&times, &sigma_max),
         variance_growth: 100.0 * (v1 - v0) / v0,
-        effective_viscosity: ring::effective_viscosity(v0, v1, duration),
+        effective_viscosity: nu,
+        // K is defined where AV acts (α > 0).
+        viscosity_constant: if case.alpha > 0.0 {
+            ring::viscosity_constant(case.alpha, c, h_bar, nu)
+        } else {
+            f64::NAN
+        },
+        alpha_ss: ring::shakura_sunyaev_alpha(nu, c, omega),
         times_years: times,
         sigma_max,
         radial_variance: variance,
         mean_multiplier,
+        mean_smoothing_length,
         profile_start,
         profile_end,
         wall_seconds: start.elapsed().as_secs_f64(),
         stats: sim.stats(),
         alignment_times_years: alignment_times,
         alignments,
+        initial_alignments_exact_count_h,
         final_position: sim.particles.position.clone(),
         final_smoothing_length: sim.particles.smoothing_length.clone(),
         rotation_sense: sense,
@@ -445,6 +577,9 @@ pub fn read_back_result(
     };
     RingCaseResult {
         label: case.label.clone(),
+        case_label: case.case_label.clone(),
+        realisation: case.realisation,
+        seed: crate::rng::realisation_seed(exp.experiment.seed, case.realisation),
         alpha: case.alpha,
         switch: case.switch.label().to_owned(),
         av_only_where_converging: cfg_gate(exp, case),
@@ -454,21 +589,36 @@ pub fn read_back_result(
         sigma_max: Vec::new(),
         radial_variance: Vec::new(),
         mean_multiplier: Vec::new(),
+        mean_smoothing_length: Vec::new(),
         profile_start: empty(),
         profile_end: empty(),
         delta_sigma: f64::NAN,
         delta_sigma_trend: f64::NAN,
         variance_growth: f64::NAN,
         effective_viscosity: f64::NAN,
+        viscosity_constant: f64::NAN,
+        alpha_ss: f64::NAN,
         wall_seconds,
         stats,
         alignment_times_years,
         alignments,
+        initial_alignments_exact_count_h: None,
         final_position: Vec::new(),
         final_smoothing_length: Vec::new(),
         rotation_sense: f64::NAN,
         final_snapshot: None,
     }
+}
+
+/// The isothermal sound speed of `[physics]` in au/yr and the Kepler angular velocity at the
+/// ring's radius in 1/yr (the units of ν_eff).
+fn sound_speed_and_angular_velocity(exp: &RingExperiment) -> (f64, f64) {
+    use sph_core::units;
+    let p = &exp.physics;
+    let per_year = 1.0 / units::code_to_years(1.0);
+    let c = units::isothermal_sound_speed(p.temperature, p.mean_molecular_weight) * per_year;
+    let period = units::code_to_years(units::kepler_period(exp.ring.radius, exp.ring.star_mass));
+    (c, 2.0 * std::f64::consts::PI / period)
 }
 
 fn cfg_gate(exp: &RingExperiment, case: &Case) -> bool {
@@ -493,6 +643,7 @@ fn cache_key(exp: &RingExperiment, case: &Case, seed: u64) -> String {
     // case that says `pressure = false` and one that inherits it share a run.
     let unlabelled = Case {
         label: String::new(),
+        case_label: String::new(),
         ours: false,
         pressure: Some(case.pressure.unwrap_or(exp.physics.pressure)),
         av_only_where_converging: Some(cfg_gate(exp, case)),
@@ -607,6 +758,7 @@ pub fn run_all(
         .map(|(case, k)| {
             let mut r = k.unwrap_or_else(|| fresh.next().expect("one result per case run"));
             r.label = case.label.clone();
+            r.case_label = case.case_label.clone();
             r.ours = case.ours;
             r
         })

@@ -50,9 +50,30 @@ impl Rng {
     }
 }
 
+/// The seed of realisation `index` (0-based) of an ensemble drawn from `seed`: realisation 0
+/// is `seed` itself, so a one-realisation run is the run of the file's seed; the others are
+/// SplitMix64 outputs of `seed` advanced `index` times, independent streams for xoshiro256**.
+pub fn realisation_seed(seed: u64, index: usize) -> u64 {
+    if index == 0 {
+        return seed;
+    }
+    let mut z = seed.wrapping_add((index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15));
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn realisation_seeds_start_at_the_file_seed_and_differ() {
+        assert_eq!(realisation_seed(20100415, 0), 20100415);
+        let seeds: std::collections::HashSet<u64> =
+            (0..1000).map(|k| realisation_seed(20100415, k)).collect();
+        assert_eq!(seeds.len(), 1000);
+    }
 
     #[test]
     fn normal_deviates_have_unit_variance() {

@@ -15,6 +15,8 @@ pub struct RunOptions {
     pub threads: Option<usize>,
     /// Replaces the experiment file's seed.
     pub seed: Option<u64>,
+    /// Replaces the experiment file's number of realisations (`[experiment] seeds`).
+    pub seeds: Option<usize>,
     /// Output directory (default `results/<name>`).
     pub out: Option<PathBuf>,
     /// Show progress bars (they also hide themselves when stderr is not a terminal).
@@ -46,6 +48,7 @@ impl Default for RunOptions {
             scale: crate::Scale::Paper,
             threads: None,
             seed: None,
+            seeds: None,
             out: None,
             progress: true,
             cases: None,
@@ -123,21 +126,22 @@ pub fn stop_point(what: impl FnOnce() -> String) -> Result<(), Stopped> {
     }
 }
 
-/// Keeps the cases whose labels `only` lists (all when `None`). When several experiments are
-/// run together, a label may belong to another file; it is an error (listing the file's
-/// labels) only when no case of this file is selected. `label` reads a case's label (each
-/// kind has its own case type).
+/// Keeps the cases that `only` names (all when `None`), by label or, for a realisation of an
+/// ensemble, by the label of its case (which selects every realisation). When several
+/// experiments are run together, a label may belong to another file; it is an error
+/// (listing the file's labels) only when no case of this file is selected. `names` reads a
+/// case's label and its case's label (each kind has its own case type).
 pub fn select_cases<C>(
     cases: &mut Vec<C>,
-    label: fn(&C) -> &str,
+    names: fn(&C) -> [&str; 2],
     only: &Option<Vec<String>>,
     file: &Path,
 ) -> anyhow::Result<()> {
     let Some(only) = only else {
         return Ok(());
     };
-    let known: Vec<String> = cases.iter().map(|c| label(c).to_owned()).collect();
-    cases.retain(|c| only.iter().any(|l| l == label(c)));
+    let known: Vec<String> = cases.iter().map(|c| names(c)[0].to_owned()).collect();
+    cases.retain(|c| only.iter().any(|l| names(c).contains(&l.as_str())));
     if cases.is_empty() {
         anyhow::bail!(
             "{}: no case labelled {}; the cases are: {}",
@@ -213,6 +217,9 @@ pub struct RunRecord {
     pub file: String,
     pub scale: crate::Scale,
     pub seed: u64,
+    /// Realisations of each case (seeds drawn from `seed`); 1 when absent.
+    #[serde(default = "one", skip_serializing_if = "is_one")]
+    pub seeds: usize,
     pub threads: usize,
     pub git_commit: String,
     /// Wall time of this invocation.
@@ -235,6 +242,14 @@ impl RunRecord {
         std::fs::write(out.join("run.toml"), toml::to_string(self)?)?;
         Ok(())
     }
+}
+
+fn one() -> usize {
+    1
+}
+
+fn is_one(n: &usize) -> bool {
+    *n == 1
 }
 
 fn is_zero(x: &f64) -> bool {

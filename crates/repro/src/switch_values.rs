@@ -528,6 +528,7 @@ impl SwitchValuesExperiment {
     /// Checks values against their allowed ranges.
     pub fn check(&self, c: &Checker) -> Result<(), crate::ConfigError> {
         c.name(&self.experiment.name)?;
+        self.experiment.check_seeds(c, false)?;
         let r = &self.ring;
         r.validate(c)?;
         let s = &self.settling;

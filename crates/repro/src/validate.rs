@@ -67,11 +67,16 @@ fn human_bytes(b: f64) -> String {
     format!("{v:.1} {}", UNITS[u])
 }
 
-/// A case label as a file name: ASCII letters and digits kept, everything else `_`.
+/// A case label as a file name: ASCII letters and digits kept, the `#` of a realisation's
+/// number (never in a file's labels) as `.`, everything else `_`.
 pub fn file_label(label: &str) -> String {
     label
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .map(|c| match c {
+            c if c.is_ascii_alphanumeric() => c,
+            '#' => '.',
+            _ => '_',
+        })
         .collect()
 }
 
@@ -260,8 +265,12 @@ impl<'a> Checker<'a> {
         for (k, label) in labels.into_iter().enumerate() {
             n += 1;
             let key = format!("case[{k}].label");
-            if label.trim().is_empty() || label.len() > 64 {
-                return Err(self.invalid(&key, format!("{label:?}"), "1 to 64 characters"));
+            if label.trim().is_empty() || label.len() > 64 || label.contains('#') {
+                return Err(self.invalid(
+                    &key,
+                    format!("{label:?}"),
+                    "1 to 64 characters, no `#` (it numbers realisations)",
+                ));
             }
             if let Some(other) = seen.insert(file_label(label), label) {
                 return Err(self.invalid(
@@ -361,6 +370,8 @@ pub struct Checked {
     pub kind: String,
     /// The labels of the `[[case]]`s, for the kinds that have them.
     pub cases: Option<Vec<String>>,
+    /// `[experiment] seeds`: realisations of each case.
+    pub seeds: usize,
 }
 
 /// Parses and validates any experiment file, at both scales, without running it.
@@ -411,6 +422,7 @@ pub fn check_text(text: &str, file: &Path) -> Result<Checked, ConfigError> {
         }
     };
     Ok(Checked {
+        seeds: meta.seeds,
         name: meta.name,
         kind: meta.kind,
         cases,
@@ -428,6 +440,9 @@ pub const KINDS: &[&str] = &[
     "planet_disc",
     "resolution_study",
 ];
+
+/// The kinds that run ensembles (`[experiment] seeds`, `--seeds`).
+pub const ENSEMBLE_KINDS: &[&str] = &["ring_spreading", "alignments"];
 
 /// The output folder exists (it is created) and takes a file: checked before any run starts,
 /// so that a run is not lost at its end.

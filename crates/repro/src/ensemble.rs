@@ -1,0 +1,222 @@
+//! Ensembles: a case run from several independent initial states (`[experiment] seeds`).
+//! Every number of a table is then a mean with its standard error and range over the
+//! realisations, and each ordering the paper claims between two rows is judged on the
+//! paired differences (same realisation index, hence the same initial state, in both rows).
+
+use crate::paper::{Ordering, Row};
+use diagnostics::stats::{Ensemble, Verdict};
+
+/// A result that belongs to a realisation of a case of an experiment file.
+pub trait Realised {
+    /// The label of the file's case (shared by its realisations).
+    fn case_label(&self) -> &str;
+    /// Which realisation (0-based).
+    fn realisation(&self) -> usize;
+    /// True if this is the row of the paper's table that `row` names.
+    fn is_row(&self, row: &Row) -> bool;
+}
+
+/// The results grouped by case, in the order the cases first appear, each group in order of
+/// realisation.
+pub fn by_case<T: Realised>(results: &[T]) -> Vec<Vec<&T>> {
+    let mut groups: Vec<Vec<&T>> = Vec::new();
+    for r in results {
+        match groups
+            .iter_mut()
+            .find(|g| g[0].case_label() == r.case_label())
+        {
+            Some(g) => g.push(r),
+            None => groups.push(vec![r]),
+        }
+    }
+    for g in &mut groups {
+        g.sort_by_key(|r| r.realisation());
+    }
+    groups
+}
+
+/// The values of `measure` over a group.
+pub fn values<T>(group: &[&T], measure: impl Fn(&T) -> f64) -> Vec<f64> {
+    group.iter().map(|r| measure(r)).collect()
+}
+
+/// A table cell: the value for one realisation, "mean ± s.e." for several, "—" for none (NaN
+/// values are left out; `format` writes one number).
+pub fn cell(values: &[f64], format: impl Fn(f64) -> String) -> String {
+    let e = Ensemble::of(values);
+    match e.n {
+        0 => "—".to_owned(),
+        1 => format(e.mean),
+        _ => format!("{} ± {}", format(e.mean), format(e.standard_error)),
+    }
+}
+
+/// The range cell: "[min, max]" for several realisations, "—" for one.
+pub fn range(values: &[f64], format: impl Fn(f64) -> String) -> String {
+    let e = Ensemble::of(values);
+    if e.n < 2 {
+        "—".to_owned()
+    } else {
+        format!("[{}, {}]", format(e.min), format(e.max))
+    }
+}
+
+/// The paired differences `higher − lower` of `measure` between two groups, over the
+/// realisation indices both have.
+pub fn paired<T: Realised>(higher: &[&T], lower: &[&T], measure: &dyn Fn(&T) -> f64) -> Ensemble {
+    let (mut a, mut b) = (Vec::new(), Vec::new());
+    for h in higher {
+        if let Some(l) = lower.iter().find(|l| l.realisation() == h.realisation()) {
+            a.push(measure(h));
+            b.push(measure(l));
+        }
+    }
+    Ensemble::paired_difference(&a, &b)
+}
+
+/// A measure judged in the orderings table: its name and how to read it from a result.
+pub type Measure<'a, T> = (&'a str, &'a dyn Fn(&T) -> f64);
+
+/// The markdown section that judges each of `orderings` on each measure: the mean paired
+/// difference higher − lower ± its standard error, and whether the ordering holds beyond
+/// the scatter (95 % interval, Student's t). Orderings whose rows the run lacks are left
+/// out; no section when none is left.
+pub fn orderings_markdown<T: Realised>(
+    results: &[T],
+    orderings: &[Ordering],
+    measures: &[Measure<T>],
+    format: impl Fn(f64) -> String,
+) -> String {
+    let groups = by_case(results);
+    let find = |row: &Row| groups.iter().find(|g| g[0].is_row(row));
+    let mut lines = Vec::new();
+    for o in orderings {
+        let (Some(h), Some(l)) = (find(&o.higher), find(&o.lower)) else {
+            continue;
+        };
+        let mut line = format!(
+            "| {} | {} > {} |",
+            o.claim,
+            row_name(&o.higher),
+            row_name(&o.lower)
+        );
+        for (_, m) in measures {
+            let d = paired(h, l, *m);
+            let diff = if d.n < 2 {
+                format(d.mean)
+            } else {
+                format!("{} ± {}", format(d.mean), format(d.standard_error))
+            };
+            line.push_str(&format!(" {diff} | {} |", Verdict::of(&d).phrase()));
+        }
+        lines.push(line);
+    }
+    if lines.is_empty() {
+        return String::new();
+    }
+    let n = groups.iter().map(Vec::len).max().unwrap_or(1);
+    let mut s = format!(
+        "\n## The paper's orderings against the scatter ({n} realisation{})\n\n",
+        if n == 1 { "" } else { "s" }
+    );
+    s.push_str("| claim | rows |");
+    for (name, _) in measures {
+        s.push_str(&format!(" {name}: higher − lower | verdict |"));
+    }
+    s.push_str("\n|---|---|");
+    for _ in measures {
+        s.push_str("---|---|");
+    }
+    s.push('\n');
+    for l in lines {
+        s.push_str(&l);
+        s.push('\n');
+    }
+    s.push_str(
+        "\nDifferences are paired: realisation k of both rows starts from the same initial \
+         state. Mean ± standard error over the realisations; \"holds\" when the two-sided 95 % \
+         interval (Student's t) lies above zero, \"reversed\" when below, \"within the scatter\" \
+         when it contains zero.\n",
+    );
+    s
+}
+
+fn row_name(r: &Row) -> String {
+    format!(
+        "{} α={:.1}{}",
+        r.switch,
+        r.alpha,
+        if r.pressure { " (p)" } else { "" }
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct R(&'static str, usize, f64);
+    impl Realised for R {
+        fn case_label(&self) -> &str {
+            self.0
+        }
+        fn realisation(&self) -> usize {
+            self.1
+        }
+        fn is_row(&self, row: &Row) -> bool {
+            row.switch == self.0
+        }
+    }
+
+    #[test]
+    fn pairs_by_realisation_and_judges_orderings() {
+        // Realisations in mixed order; "B" is above "NK" by 1.0, 1.1, 0.9 when paired by
+        // index (unpaired, B's own scatter of ±2 would hide it).
+        let results = vec![
+            R("B", 1, 3.1),
+            R("NK", 0, 0.0),
+            R("B", 0, 1.0),
+            R("NK", 2, 4.1),
+            R("NK", 1, 2.0),
+            R("B", 2, 5.0),
+        ];
+        let groups = by_case(&results);
+        assert_eq!(groups.len(), 2);
+        assert_eq!(
+            groups[0].iter().map(|r| r.1).collect::<Vec<_>>(),
+            vec![0, 1, 2]
+        );
+        let d = paired(&groups[0], &groups[1], &|r: &R| r.2);
+        assert_eq!(d.n, 3);
+        assert!((d.mean - 1.0).abs() < 1e-12);
+        assert_eq!(Verdict::of(&d), Verdict::Holds);
+        let o = [Ordering {
+            claim: "B above NK",
+            higher: Row {
+                alpha: 1.0,
+                switch: "B",
+                pressure: false,
+            },
+            lower: Row {
+                alpha: 1.0,
+                switch: "NK",
+                pressure: false,
+            },
+        }];
+        let md = orderings_markdown(&results, &o, &[("x", &|r: &R| r.2)], |v| format!("{v:.2}"));
+        assert!(
+            md.contains("| B above NK | B α=1.0 > NK α=1.0 | 1.00 ± 0.06 | holds |"),
+            "{md}"
+        );
+        assert!(md.contains("(3 realisations)"));
+    }
+
+    #[test]
+    fn cells_show_one_value_or_mean_and_error() {
+        let f = |v: f64| format!("{v:.1}");
+        assert_eq!(cell(&[2.0], f), "2.0");
+        assert_eq!(range(&[2.0], f), "—");
+        assert_eq!(cell(&[1.0, 3.0], f), "2.0 ± 1.0");
+        assert_eq!(range(&[1.0, 3.0], f), "[1.0, 3.0]");
+        assert_eq!(cell(&[f64::NAN], f), "—");
+    }
+}
