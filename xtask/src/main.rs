@@ -56,7 +56,7 @@ enum Command {
         seed: Option<u64>,
         /// Run every case with this many independent initial states drawn from the seed
         /// (replaces `[experiment] seeds`), 1 to 1000; realisation k of a case is labelled
-        /// `LABEL #k`. The ring kinds (table2, table3, fig3).
+        /// `LABEL #k`. Tables 2 and 3 and the planet disc (fig5 and its reduced files).
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=repro::config::MAX_SEEDS as i64))]
         seeds: Option<u32>,
         /// Output directory (default results/NAME).

@@ -227,10 +227,10 @@ fn seeds_make_one_slurm_task_per_realisation_and_are_refused_where_a_kind_has_on
     let merge = std::fs::read_to_string(out.join("slurm/table2.merge.sbatch")).unwrap();
     assert!(merge.contains("--seeds 3"), "{merge}");
 
-    let o = xtask(&["repro", "fig5", "--scale", "ci", "--seeds", "2"]);
+    let o = xtask(&["repro", "fig2", "--scale", "ci", "--seeds", "2"]);
     assert_eq!(o.status.code(), Some(1));
     let e = stderr(&o);
-    assert!(e.contains("--seeds") && e.contains("planet_disc"), "{e}");
+    assert!(e.contains("--seeds") && e.contains("b_periodicity"), "{e}");
     assert_eq!(e.lines().count(), 1, "{e}");
     let o = xtask(&["repro", "table2", "--scale", "ci", "--seeds", "0"]);
     assert_eq!(o.status.code(), Some(2));

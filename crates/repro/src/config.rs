@@ -47,7 +47,7 @@ impl std::str::FromStr for Scale {
 }
 
 /// `[experiment]`: what the file is.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Meta {
     pub name: String,
@@ -59,6 +59,23 @@ pub struct Meta {
     /// [`crate::rng::realisation_seed`]); 1 when absent. `--seeds` overrides it.
     #[serde(default = "one", skip_serializing_if = "is_one")]
     pub seeds: usize,
+}
+
+/// As `#[derive(Debug)]` would print it, but without `seeds` while it is 1: a planet-disc
+/// checkpoint's fingerprint is the experiment's Debug text, and checkpoints written before
+/// the field existed must stay valid.
+impl std::fmt::Debug for Meta {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("Meta");
+        d.field("name", &self.name)
+            .field("description", &self.description)
+            .field("kind", &self.kind)
+            .field("seed", &self.seed);
+        if self.seeds != 1 {
+            d.field("seeds", &self.seeds);
+        }
+        d.finish()
+    }
 }
 
 fn one() -> usize {
@@ -324,4 +341,25 @@ pub(crate) fn read(path: &Path) -> Result<String, ConfigError> {
         file: path.to_owned(),
         source,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn meta_debug_omits_one_realisation_as_checkpoint_fingerprints_need() {
+        let mut m = Meta {
+            name: "a".into(),
+            description: "b".into(),
+            kind: "c".into(),
+            seed: 7,
+            seeds: 1,
+        };
+        // The text `#[derive(Debug)]` printed before `seeds` existed.
+        let before = r#"Meta { name: "a", description: "b", kind: "c", seed: 7 }"#;
+        assert_eq!(format!("{m:?}"), before);
+        m.seeds = 3;
+        assert!(format!("{m:?}").ends_with("seed: 7, seeds: 3 }"));
+    }
 }

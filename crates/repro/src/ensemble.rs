@@ -47,7 +47,11 @@ pub fn cell(values: &[f64], format: impl Fn(f64) -> String) -> String {
     match e.n {
         0 => "—".to_owned(),
         1 => format(e.mean),
-        _ => format!("{} ± {}", format(e.mean), format(e.standard_error)),
+        _ => format!(
+            "{} ± {}",
+            format(e.mean),
+            format(e.standard_error).trim_start_matches('+')
+        ),
     }
 }
 
@@ -105,7 +109,11 @@ pub fn orderings_markdown<T: Realised>(
             let diff = if d.n < 2 {
                 format(d.mean)
             } else {
-                format!("{} ± {}", format(d.mean), format(d.standard_error))
+                format!(
+                    "{} ± {}",
+                    format(d.mean),
+                    format(d.standard_error).trim_start_matches('+')
+                )
             };
             line.push_str(&format!(" {diff} | {} |", Verdict::of(&d).phrase()));
         }
@@ -218,5 +226,6 @@ mod tests {
         assert_eq!(cell(&[1.0, 3.0], f), "2.0 ± 1.0");
         assert_eq!(range(&[1.0, 3.0], f), "[1.0, 3.0]");
         assert_eq!(cell(&[f64::NAN], f), "—");
+        assert_eq!(cell(&[1.0, 3.0], |v| format!("{v:+.1}")), "+2.0 ± 1.0");
     }
 }

@@ -247,3 +247,11 @@ pub const TABLE3_ORDERINGS: &[Ordering] = &[
         lower: row(1.0, "NK", true),
     },
 ];
+
+/// The ordering of Figure 5 (Sect. 7: "the spirals and shocks are slightly better defined
+/// when using the NK method"), judged on the wake contrast.
+pub const FIG5_ORDERINGS: &[Ordering] = &[Ordering {
+    claim: "NK's spirals better defined than B's (Sect. 7)",
+    higher: row(1.0, "NK", false),
+    lower: row(1.0, "B", false),
+}];

@@ -144,7 +144,7 @@ impl PlanetExperiment {
     /// Checks every value against its allowed range.
     fn check(&self, c: &Checker) -> Result<(), ConfigError> {
         c.name(&self.experiment.name)?;
-        self.experiment.check_seeds(c, false)?;
+        self.experiment.check_seeds(c, true)?;
         self.disc.validate(c)?;
         let p = &self.planet;
         c.real(
@@ -293,6 +293,12 @@ impl crate::validate::Validate for PlanetExperiment {
 #[derive(Debug, Clone)]
 pub struct PlanetCaseResult {
     pub label: String,
+    /// The file's case this is a realisation of, which realisation (0-based), and the seed
+    /// of its initial disc.
+    pub case_label: String,
+    pub realisation: usize,
+    pub seed: u64,
+    pub alpha: f64,
     pub switch: String,
     pub ours: bool,
     pub final_position: Vec<Vector<2>>,
@@ -347,7 +353,35 @@ pub fn run_case(
     stop_after_blocks: Option<usize>,
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<PlanetCaseResult> {
-    let fingerprint = format!("{:?}|{:?}|{seed}", exp, case);
+    run_realisation(exp, case, 0, seed, out, resume, stop_after_blocks, bar)
+}
+
+/// Runs (or resumes) realisation `realisation` (0-based) of a case: its disc is drawn from
+/// [`crate::rng::realisation_seed`]`(seed, realisation)`, and with several realisations its
+/// label, checkpoint and snapshots are `LABEL #k`'s. Realisation 0 of a one-realisation run is
+/// the case itself, with the fingerprint its checkpoints always had; the fingerprint never
+/// depends on how many realisations the ensemble has, so a realisation resumes in an
+/// ensemble of any size.
+#[allow(clippy::too_many_arguments)]
+pub fn run_realisation(
+    exp: &PlanetExperiment,
+    file_case: &PlanetCase,
+    realisation: usize,
+    seed: u64,
+    out: &Path,
+    resume: bool,
+    stop_after_blocks: Option<usize>,
+    bar: &indicatif::ProgressBar,
+) -> anyhow::Result<PlanetCaseResult> {
+    let n = exp.experiment.seeds.max(realisation + 1);
+    let case = &PlanetCase {
+        label: crate::config::realisation_label(&file_case.label, realisation, n),
+        ..file_case.clone()
+    };
+    let seed = crate::rng::realisation_seed(seed, realisation);
+    let mut one = exp.clone();
+    one.experiment.seeds = 1;
+    let fingerprint = format!("{:?}|{:?}|{seed}", one, case);
     let ckpt_dir = out.join("checkpoints");
     let snap_dir = out.join("snapshots");
     std::fs::create_dir_all(&ckpt_dir)?;
@@ -433,6 +467,10 @@ pub fn run_case(
     let acc = sim.accreted();
     Ok(PlanetCaseResult {
         label: case.label.clone(),
+        case_label: file_case.label.clone(),
+        realisation,
+        seed,
+        alpha: case.alpha,
         switch: case.switch.label().to_owned(),
         ours: case.ours,
         profile_start,
@@ -905,7 +943,104 @@ pub fn markdown(
                 .unwrap_or_default()
         ));
     }
+    s.push_str(&ensemble_markdown(exp, results, nums));
     s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: from the inner edge of the trough inside the orbit to the outer edge of the trough outside it (troughs: runs of bins with Σ/Σ₀ < 1/2 that begin within 2 R_H of the orbit; the co-orbital bins between them count as gap whatever their Σ). Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake). Engine time: the seconds the engine spent stepping the case since t = 0, summed over the runs that resumed it (a part resumed from a checkpoint that kept no timings is left out, and updates/s is over the timed updates); mean active fraction: of the blocks this process ran.\n");
+    s
+}
+
+/// A case's result with its numbers, as a member of an ensemble.
+struct Member<'a> {
+    result: &'a PlanetCaseResult,
+    numbers: &'a PlanetNumbers,
+}
+
+impl crate::ensemble::Realised for Member<'_> {
+    fn case_label(&self) -> &str {
+        &self.result.case_label
+    }
+    fn realisation(&self) -> usize {
+        self.result.realisation
+    }
+    fn is_row(&self, row: &crate::paper::Row) -> bool {
+        !self.result.ours
+            && self.result.switch == row.switch
+            && (self.result.alpha - row.alpha).abs() < 1e-9
+    }
+}
+
+/// With several realisations: each case's numbers as mean ± standard error, and the paper's
+/// ordering of B and NK judged on the paired differences of the wake contrasts. Nothing for
+/// one realisation.
+fn ensemble_markdown<'a>(
+    exp: &PlanetExperiment,
+    results: &'a [PlanetCaseResult],
+    nums: &'a [PlanetNumbers],
+) -> String {
+    use crate::ensemble::{Measure, by_case, cell, orderings_markdown, values};
+    let members: Vec<Member<'a>> = results
+        .iter()
+        .zip(nums)
+        .map(|(result, numbers)| Member { result, numbers })
+        .collect();
+    let groups = by_case(&members);
+    let n = groups.iter().map(Vec::len).max().unwrap_or(1);
+    if n < 2 {
+        return String::new();
+    }
+    let mut s = format!(
+        "\n## Over {n} realisations (mean ± standard error)\n\n| case | gap depth | gap width (au) |"
+    );
+    for r in &exp.output.wake_radii {
+        s.push_str(&format!(" wake max/mean at {r} au |"));
+    }
+    s.push_str(" mean f away | mean f in wake |\n|---|---|---|");
+    for _ in &exp.output.wake_radii {
+        s.push_str("---|");
+    }
+    s.push_str("---|---|\n");
+    let f3 = |v: f64| format!("{v:.3}");
+    for g in &groups {
+        s.push_str(&format!(
+            "| {} | {} | {} |",
+            g[0].result.case_label,
+            cell(&values(g, |m: &Member| m.numbers.gap_depth), f3),
+            cell(&values(g, |m: &Member| m.numbers.gap_width), |v| format!(
+                "{v:.2}"
+            )),
+        ));
+        for k in 0..exp.output.wake_radii.len() {
+            s.push_str(&format!(
+                " {} |",
+                cell(&values(g, |m: &Member| m.numbers.wake_contrast[k]), f3)
+            ));
+        }
+        s.push_str(&format!(
+            " {} | {} |\n",
+            cell(&values(g, |m: &Member| m.numbers.multiplier_away), f3),
+            cell(&values(g, |m: &Member| m.numbers.multiplier_wake), f3),
+        ));
+    }
+    let names: Vec<String> = exp
+        .output
+        .wake_radii
+        .iter()
+        .map(|r| format!("wake contrast at {r} au"))
+        .collect();
+    type Reader<'a> = Box<dyn Fn(&Member<'a>) -> f64>;
+    let readers: Vec<Reader<'a>> = (0..names.len())
+        .map(|k| Box::new(move |m: &Member<'a>| m.numbers.wake_contrast[k]) as Reader<'a>)
+        .collect();
+    let measures: Vec<Measure<Member<'a>>> = names
+        .iter()
+        .zip(&readers)
+        .map(|(name, read)| (name.as_str(), read.as_ref()))
+        .collect();
+    s.push_str(&orderings_markdown(
+        &members,
+        crate::paper::FIG5_ORDERINGS,
+        &measures,
+        |v| format!("{v:.3}"),
+    ));
     s
 }
 
@@ -918,17 +1053,23 @@ pub fn repro(
 ) -> anyhow::Result<(String, Vec<PlanetCaseResult>)> {
     let text =
         std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
-    let exp = PlanetExperiment::parse(&text, file)?.at_scale(opts.scale);
-    // `--case` picks the cases to run; the experiment stays the file's, all cases included,
-    // and so does each case's checkpoint fingerprint: a case resumes whichever other cases
-    // ran beside it.
-    let selected: Vec<_> = exp
+    let mut exp = PlanetExperiment::parse(&text, file)?.at_scale(opts.scale);
+    if let Some(n) = opts.seeds {
+        exp.experiment.seeds = n;
+    }
+    let n = exp.experiment.seeds;
+    // `--case` picks the cases (or realisations, `LABEL #k`) to run; the experiment stays the
+    // file's, all cases included, and so does each case's checkpoint fingerprint: a case
+    // resumes whichever other cases ran beside it.
+    let selected: Vec<(&PlanetCase, usize)> = exp
         .cases
         .iter()
-        .filter(|c| {
+        .flat_map(|c| (0..n).map(move |k| (c, k)))
+        .filter(|(c, k)| {
+            let label = crate::config::realisation_label(&c.label, *k, n);
             opts.cases
                 .as_ref()
-                .is_none_or(|only| only.contains(&c.label))
+                .is_none_or(|only| only.iter().any(|l| *l == label || *l == c.label))
         })
         .collect();
     if selected.is_empty() {
@@ -956,15 +1097,17 @@ pub fn repro(
     let (results, threads) = runner::with_threads(opts.threads, || {
         let r: anyhow::Result<Vec<_>> = selected
             .iter()
-            .map(|c| {
-                run_case(
+            .map(|&(c, k)| {
+                let label = crate::config::realisation_label(&c.label, k, n);
+                run_realisation(
                     &exp,
                     c,
+                    k,
                     seed,
                     &out,
                     resume,
                     None,
-                    &progress.bar(&c.label, years),
+                    &progress.bar(&label, years),
                 )
             })
             .collect();
@@ -974,7 +1117,17 @@ pub fn repro(
     let nums: Vec<PlanetNumbers> = results.iter().map(|r| numbers(&exp, r)).collect();
     let e = exp.output.map_extent;
     let cells = exp.output.map_cells;
-    let maps: Vec<(String, Grid, Vector<2>)> = results
+    // Maps and profiles of the first realisation run of each case.
+    let first: Vec<PlanetCaseResult> = results
+        .iter()
+        .filter(|r| {
+            !results
+                .iter()
+                .any(|o| o.case_label == r.case_label && o.realisation < r.realisation)
+        })
+        .cloned()
+        .collect();
+    let maps: Vec<(String, Grid, Vector<2>)> = first
         .iter()
         .map(|r| {
             let grid = surface_density_grid(
@@ -1001,6 +1154,12 @@ pub fn repro(
         .iter()
         .flat_map(|m| m.1.value.iter())
         .fold(0.0_f64, |a, &b| a.max(b));
+    if !(peak > 0.0 && peak.is_finite()) {
+        anyhow::bail!(
+            "{}: the Σ maps hold no positive finite value (peak {peak}): nothing to draw",
+            file.display()
+        );
+    }
     let range = (peak.log10() - 3.0, peak.log10());
     crate::plots::register_font();
     let stem = out.join(&exp.experiment.name);
@@ -1018,8 +1177,8 @@ pub fn repro(
     crate::plots::png_and_svg(
         &out.join("profiles"),
         (1000, 600),
-        &|area| profiles_on(area, &results, a),
-        &|area| profiles_on(area, &results, a),
+        &|area| profiles_on(area, &first, a),
+        &|area| profiles_on(area, &first, a),
     )?;
     let md = markdown(&exp, &results, &nums, opts.scale);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
@@ -1027,6 +1186,24 @@ pub fn repro(
         Column::new(
             "case".into(),
             results.iter().map(|r| r.label.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "file_case".into(),
+            results
+                .iter()
+                .map(|r| r.case_label.clone())
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "realisation".into(),
+            results
+                .iter()
+                .map(|r| r.realisation as u64 + 1)
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "seed".into(),
+            results.iter().map(|r| r.seed).collect::<Vec<_>>(),
         ),
         Column::new(
             "gap_depth".into(),
@@ -1096,6 +1273,7 @@ pub fn repro(
         experiment = (exp.experiment.name.clone())
         scale = (crate::merge::scale_name(opts.scale))
         seed = (seed as i64)
+        seeds = (n as i64)
         threads = (threads as i64)
         git_commit = (runner::git_commit())
         total_wall_seconds = (start.elapsed().as_secs_f64())

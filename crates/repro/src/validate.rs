@@ -442,7 +442,7 @@ pub const KINDS: &[&str] = &[
 ];
 
 /// The kinds that run ensembles (`[experiment] seeds`, `--seeds`).
-pub const ENSEMBLE_KINDS: &[&str] = &["ring_spreading", "alignments"];
+pub const ENSEMBLE_KINDS: &[&str] = &["ring_spreading", "alignments", "planet_disc"];
 
 /// The output folder exists (it is created) and takes a file: checked before any run starts,
 /// so that a run is not lost at its end.

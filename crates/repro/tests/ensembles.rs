@@ -193,9 +193,9 @@ fn seeds_out_of_range_or_for_a_one_realisation_kind_are_refused() {
         .to_string();
     assert!(e.contains("case[4].label") && e.contains("no `#`"), "{e}");
 
-    let fig5 = std::fs::read_to_string(root().join("experiments/fig5.toml")).unwrap();
-    let seeded = fig5.replacen("\nseed = ", "\nseeds = 3\nseed = ", 1);
-    let e = repro::validate::check_text(&seeded, Path::new("experiments/fig5.toml"))
+    let fig2 = std::fs::read_to_string(root().join("experiments/fig2.toml")).unwrap();
+    let seeded = fig2.replacen("\nseed = ", "\nseeds = 3\nseed = ", 1);
+    let e = repro::validate::check_text(&seeded, Path::new("experiments/fig2.toml"))
         .unwrap_err()
         .to_string();
     assert!(
@@ -262,5 +262,71 @@ fn a_random_ring_has_no_prograde_excess_under_either_h() {
         let all = diagnostics::stats::Ensemble::of(&pro);
         assert!(all.mean > 5.0 && all.mean < 40.0, "h{h}: δA+ {}", all.mean);
     }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The planet disc as an ensemble (a 3000-particle, 6-yr disc): realisation 1 is the file's
+/// run, each realisation has its checkpoint and resumes from it, and the markdown judges the
+/// paper's B-versus-NK claim on the paired wake contrasts.
+#[test]
+fn planet_disc_realisations_checkpoint_resume_and_pair() {
+    let dir = scratch("planet");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(root().join("experiments/fig5.toml"))
+        .unwrap()
+        .replace("particles = 500000", "particles = 3000")
+        .replace("duration_years = 470.0", "duration_years = 6.0")
+        .replace(
+            "checkpoint_interval_years = 10.0",
+            "checkpoint_interval_years = 2.0",
+        )
+        .replace(
+            "snapshot_interval_years = 47.0",
+            "snapshot_interval_years = 3.0",
+        );
+    let file = dir.join("tiny.toml");
+    std::fs::write(&file, text).unwrap();
+    let run = |out: &str, seeds: Option<usize>, cases: &[&str], resume: bool| {
+        let mut o = opts(&dir.join(out), seeds, cases, &[]);
+        o.scale = Scale::Paper;
+        o.resume = resume;
+        repro::planet_disc::repro(&file, &root(), &o).unwrap()
+    };
+    let (md, results) = run("ens", Some(2), &["B", "NK"], false);
+    let labels: Vec<&str> = results.iter().map(|r| r.label.as_str()).collect();
+    assert_eq!(labels, ["B #1", "B #2", "NK #1", "NK #2"]);
+    assert_eq!(results[0].seed, 20100415);
+    assert_eq!(results[1].seed, repro::rng::realisation_seed(20100415, 1));
+    for label in &labels {
+        let stem = repro::validate::file_label(label);
+        let ckpt = dir.join(format!("ens/checkpoints/{stem}.ckpt"));
+        assert!(ckpt.exists(), "{}", ckpt.display());
+    }
+    assert!(md.contains("## Over 2 realisations"), "{md}");
+    assert!(
+        md.contains("| NK's spirals better defined than B's (Sect. 7) | NK α=1.0 > B α=1.0 |"),
+        "{md}"
+    );
+    let frame = parquet(&dir.join("ens/fig5.parquet"));
+    assert_eq!(frame.height(), 4);
+    let gap = |f: &DataFrame| -> Vec<f64> {
+        f.column("gap_depth")
+            .unwrap()
+            .f64()
+            .unwrap()
+            .clone()
+            .into_no_null_iter()
+            .collect()
+    };
+    assert_ne!(gap(&frame)[0], gap(&frame)[1]);
+    // Every realisation is tabulated again from its final checkpoint.
+    let (_, resumed) = run("ens", Some(2), &["B #2"], true);
+    assert_eq!(resumed.len(), 1);
+    assert_eq!(resumed[0].resumed_from_years, Some(6.0));
+    assert_eq!(resumed[0].final_position, results[1].final_position);
+    // Realisation 1 is the file's own run, bit for bit.
+    let (_, single) = run("single", None, &["B"], false);
+    assert_eq!(single[0].label, "B");
+    assert_eq!(single[0].final_position, results[0].final_position);
     let _ = std::fs::remove_dir_all(&dir);
 }
