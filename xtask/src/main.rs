@@ -290,9 +290,14 @@ fn run() -> anyhow::Result<()> {
             };
             for f in &files {
                 let c = repro::validate::check_file(f)?;
+                let realisations = if c.seeds > 1 {
+                    format!(" × {} realisations", c.seeds)
+                } else {
+                    String::new()
+                };
                 let cases = c
                     .cases
-                    .map(|l| format!("{} case(s)", l.len()))
+                    .map(|l| format!("{} case(s){realisations}", l.len()))
                     .unwrap_or_default();
                 println!(
                     "ok  {:<40} {:<12} {:<16} {cases}",

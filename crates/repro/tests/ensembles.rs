@@ -204,11 +204,11 @@ fn seeds_out_of_range_or_for_a_one_realisation_kind_are_refused() {
     );
 }
 
-/// table2_ensemble.toml is table2.toml with fewer particles and five realisations: a
-/// parameter changed in one file and not the other would make the ensemble another
-/// experiment.
+/// table2_ensemble.toml and table3_ensemble.toml are table2.toml and table3.toml with fewer
+/// particles and five realisations: a parameter changed in one file and not the other would
+/// make the ensemble another experiment.
 #[test]
-fn the_ensemble_file_differs_from_table2_only_in_particles_seeds_and_name() {
+fn the_ensemble_files_differ_from_tables_2_and_3_only_in_particles_seeds_and_name() {
     let read = |name: &str| -> toml::Table {
         let text = std::fs::read_to_string(root().join("experiments").join(name)).unwrap();
         toml::from_str(&text).unwrap()
@@ -221,10 +221,15 @@ fn the_ensemble_file_differs_from_table2_only_in_particles_seeds_and_name() {
         }
         t
     };
-    let (paper, ensemble) = (read("table2.toml"), read("table2_ensemble.toml"));
-    assert_eq!(ensemble["experiment"]["seeds"].as_integer(), Some(5));
-    assert_eq!(ensemble["ring"]["particles"].as_integer(), Some(20_000));
-    assert_eq!(strip(paper), strip(ensemble));
+    for (paper, ensemble) in [
+        ("table2.toml", "table2_ensemble.toml"),
+        ("table3.toml", "table3_ensemble.toml"),
+    ] {
+        let (paper, ensemble) = (read(paper), read(ensemble));
+        assert_eq!(ensemble["experiment"]["seeds"].as_integer(), Some(5));
+        assert_eq!(ensemble["ring"]["particles"].as_integer(), Some(20_000));
+        assert_eq!(strip(paper), strip(ensemble));
+    }
 }
 
 /// The alignment baseline at CI scale: ten random rings, δA± at the start under both
