@@ -200,9 +200,10 @@ fn read_finished(
             stats,
         );
         if let [Some(xp), Some(xm), Some(xp1), Some(xm1)] = &exact {
-            let k = rows[0];
-            result.initial_alignments_exact_count_h =
-                Some([reading(xp[k], xm[k]), reading(xp1[k], xm1[k])]);
+            result.alignments_exact_count_h = rows
+                .iter()
+                .map(|&k| [reading(xp[k], xm[k]), reading(xp1[k], xm1[k])])
+                .collect();
         }
         done.insert(case.label.clone(), result);
     }
@@ -221,7 +222,8 @@ pub fn table3_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
             .then(|| paper::table3_alignments(r.alpha, r.pressure, &r.switch))
             .flatten()
     };
-    let exact = |r: &RingCaseResult, k: usize| r.initial_alignments_exact_count_h.map(|a| a[k]);
+    let exact = |r: &RingCaseResult, k: usize| r.alignments_exact_count_h.first().map(|a| a[k]);
+    let exact_end = |r: &RingCaseResult, k: usize| r.alignments_exact_count_h.last().map(|a| a[k]);
     let mut columns = crate::report::identity_columns(results);
     columns.extend([
         col("alpha", &|r| Some(r.alpha)),
@@ -249,6 +251,12 @@ pub fn table3_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
         col("initial_retrograde_pct", &|r| {
             first(r, 0).map(|a| a.retrograde_percent)
         }),
+        col("prograde_pct_exact_count_h", &|r| {
+            exact_end(r, 0).map(|a| a.prograde_percent)
+        }),
+        col("retrograde_pct_exact_count_h", &|r| {
+            exact_end(r, 0).map(|a| a.retrograde_percent)
+        }),
         col("initial_prograde_pct_exact_count_h", &|r| {
             exact(r, 0).map(|a| a.prograde_percent)
         }),
@@ -262,8 +270,8 @@ pub fn table3_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
     DataFrame::new_infer_height(columns)
 }
 
-/// δA± of every case at every measurement, both readings, in long form; at the first
-/// measurement (t = 0) also δA± with h from the exact neighbour count (NaN at later times).
+/// δA± of every case at every measurement, both readings, in long form, with the engine's h
+/// and with h from the exact neighbour count (NaN where a run read back lacks the latter).
 pub fn alignment_time_series(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
     let mut cols: [Vec<f64>; 9] = Default::default();
     let (mut case, mut file_case, mut realisation) = (Vec::new(), Vec::new(), Vec::new());
@@ -282,8 +290,8 @@ pub fn alignment_time_series(results: &[RingCaseResult]) -> PolarsResult<DataFra
             cols[2].push(a[0].retrograde_percent);
             cols[3].push(a[1].prograde_percent);
             cols[4].push(a[1].retrograde_percent);
-            let exact = r.initial_alignments_exact_count_h.filter(|_| k == 0);
-            let nan = |f: fn(&[Alignments; 2]) -> f64| exact.as_ref().map_or(f64::NAN, f);
+            let exact = r.alignments_exact_count_h.get(k);
+            let nan = |f: fn(&[Alignments; 2]) -> f64| exact.map_or(f64::NAN, f);
             cols[5].push(nan(|e| e[0].prograde_percent));
             cols[6].push(nan(|e| e[0].retrograde_percent));
             cols[7].push(nan(|e| e[1].prograde_percent));
@@ -338,7 +346,8 @@ pub fn table3_markdown(
         };
         let exact = |k: usize, f: fn(&Alignments) -> f64| {
             values(g, |r: &RingCaseResult| {
-                r.initial_alignments_exact_count_h
+                r.alignments_exact_count_h
+                    .first()
                     .map_or(f64::NAN, |a| f(&a[k]))
             })
         };
@@ -361,8 +370,8 @@ pub fn table3_markdown(
             cell(&exact(1, retro), f1),
         ));
     }
-    s.push_str("| α | pressure | switch | δA+ paper | δA+ ours | δA− paper | δA− ours | excess paper | excess ours | excess range | δA+ / δA− neighbours only | wall (s) |\n");
-    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    s.push_str("| α | pressure | switch | δA+ paper | δA+ ours | δA− paper | δA− ours | excess paper | excess ours | excess range | δA+ / δA− exact-count h | excess exact-count h | δA+ / δA− neighbours only | wall (s) |\n");
+    s.push_str("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for g in &groups {
         let r = g[0];
         if r.alignments.is_empty() {
@@ -374,6 +383,13 @@ pub fn table3_markdown(
             })
         };
         let excess = values(g, excess_of);
+        let exact_last = |f: fn(&Alignments) -> f64| {
+            values(g, |r: &RingCaseResult| {
+                r.alignments_exact_count_h
+                    .last()
+                    .map_or(f64::NAN, |a| f(&a[0]))
+            })
+        };
         let paper = (!r.ours && !r.av_only_where_converging)
             .then(|| paper::table3_alignments(r.alpha, r.pressure, &r.switch))
             .flatten();
@@ -385,7 +401,7 @@ pub fn table3_markdown(
         };
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         s.push_str(&format!(
-            "| {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {:.1} / {:.1} | {:.0} |\n",
+            "| {:.1} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} / {} | {} | {:.1} / {:.1} | {:.0} |\n",
             r.alpha,
             if r.pressure { "yes" } else { "no" },
             switch,
@@ -396,16 +412,22 @@ pub fn table3_markdown(
             paper.map_or("—".to_owned(), |p| format!("{:+.0}", p.0 - p.1)),
             cell(&excess, |v| format!("{v:+.1}")),
             range(&excess, |v| format!("{v:+.1}")),
+            cell(&exact_last(|a| a.prograde_percent), f1),
+            cell(&exact_last(|a| a.retrograde_percent), f1),
+            cell(&values(g, excess_exact_count_h), |v| format!("{v:+.1}")),
             mean(&last(1, |a| a.prograde_percent)),
             mean(&last(1, |a| a.retrograde_percent)),
             mean(&values(g, |r: &RingCaseResult| r.wall_seconds)),
         ));
     }
-    s.push_str(
+    s.push_str(&format!(
         "\nδA± in % of all particles at the end of the run; a particle's group is the particle \
          and its neighbours within 0.5 h (columns \"ours\") or the neighbours only (last \
-         column); cc > 0.5 prograde, cc < −0.5 retrograde. Excess = δA+ − δA−.",
-    );
+         column); cc > 0.5 prograde, cc < −0.5 retrograde. Excess = δA+ − δA−. \"Exact-count \
+         h\": the same with 2h the distance to the {}th nearest neighbour instead of the \
+         engine's density-based h.",
+        exp.numerics.neighbours.round()
+    ));
     if n > 1 {
         s.push_str(
             " With several realisations: mean ± standard error, the range the smallest and \
@@ -416,10 +438,21 @@ pub fn table3_markdown(
     s.push_str(&crate::ensemble::orderings_markdown(
         results,
         paper::TABLE3_ORDERINGS,
-        &[("excess δA+ − δA− (points)", &excess_of)],
+        &[
+            ("excess δA+ − δA− (points)", &excess_of),
+            ("excess, exact-count h", &excess_exact_count_h),
+        ],
         |v| format!("{v:.1}"),
     ));
     s
+}
+
+/// δA+ − δA− at the end of a run with h from the exact neighbour count (particle in its
+/// group), NaN without that measurement.
+fn excess_exact_count_h(r: &RingCaseResult) -> f64 {
+    r.alignments_exact_count_h.last().map_or(f64::NAN, |a| {
+        a[0].prograde_percent - a[0].retrograde_percent
+    })
 }
 
 /// δA+ − δA− at the end of a run (particle in its group), NaN without measurements.

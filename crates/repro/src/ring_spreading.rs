@@ -331,11 +331,11 @@ pub struct RingCaseResult {
     pub alignment_times_years: Vec<f64>,
     /// δA± at those times, both readings: [particle included, neighbours only].
     pub alignments: Vec<[Alignments; 2]>,
-    /// δA± of the initial state with h from an exact neighbour count
+    /// δA± at the same times with h from an exact neighbour count
     /// ([`alignment::exact_count_smoothing_lengths`]) instead of the engine's density-based
-    /// h, both readings; `None` without `[alignments]`.
+    /// h, both readings (empty without `[alignments]`, or read back from a table without).
     #[serde(default)]
-    pub initial_alignments_exact_count_h: Option<[Alignments; 2]>,
+    pub alignments_exact_count_h: Vec<[Alignments; 2]>,
     /// The final positions and smoothing lengths (kept in memory for maps).
     #[serde(with = "vectors")]
     pub final_position: Vec<Vector<2>>,
@@ -469,25 +469,25 @@ pub fn run_case(
         .alignments
         .as_ref()
         .map(|a| (a.interval_years / exp.numerics.sample_interval_years).round() as usize);
-    let (mut alignment_times, mut alignments) = (Vec::new(), Vec::new());
+    let (mut alignment_times, mut alignments, mut alignments_exact_count_h) =
+        (Vec::new(), Vec::new(), Vec::new());
+    let count = exp.numerics.neighbours.round() as usize;
     let mut measure = |s: &Simulation<2>, t: f64| {
         if let Some(a) = &exp.alignments {
+            let p = &s.particles;
             alignment_times.push(t);
             alignments.push(measure_alignments(
                 a,
-                &s.particles.position,
-                &s.particles.smoothing_length,
+                &p.position,
+                &p.smoothing_length,
                 sense,
             ));
+            let h =
+                alignment::exact_count_smoothing_lengths(&p.position, &p.smoothing_length, count);
+            alignments_exact_count_h.push(measure_alignments(a, &p.position, &h, sense));
         }
     };
     measure(&sim, 0.0);
-    let initial_alignments_exact_count_h = exp.alignments.as_ref().map(|a| {
-        let p = &sim.particles;
-        let count = exp.numerics.neighbours.round() as usize;
-        let h = alignment::exact_count_smoothing_lengths(&p.position, &p.smoothing_length, count);
-        measure_alignments(a, &p.position, &h, sense)
-    });
     for k in 1..=blocks {
         if crate::runner::stop_requested() {
             return Err(CaseStopped {
@@ -551,7 +551,7 @@ pub fn run_case(
         stats: sim.stats(),
         alignment_times_years: alignment_times,
         alignments,
-        initial_alignments_exact_count_h,
+        alignments_exact_count_h,
         final_position: sim.particles.position.clone(),
         final_smoothing_length: sim.particles.smoothing_length.clone(),
         rotation_sense: sense,
@@ -602,7 +602,7 @@ pub fn read_back_result(
         stats,
         alignment_times_years,
         alignments,
-        initial_alignments_exact_count_h: None,
+        alignments_exact_count_h: Vec::new(),
         final_position: Vec::new(),
         final_smoothing_length: Vec::new(),
         rotation_sense: f64::NAN,
