@@ -224,7 +224,7 @@ pub fn table3_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
     };
     let exact = |r: &RingCaseResult, k: usize| r.alignments_exact_count_h.first().map(|a| a[k]);
     let exact_end = |r: &RingCaseResult, k: usize| r.alignments_exact_count_h.last().map(|a| a[k]);
-    let mut columns = crate::report::identity_columns(results);
+    let mut columns = crate::report::ring_identity_columns(results);
     columns.extend([
         col("alpha", &|r| Some(r.alpha)),
         Column::new(

@@ -1182,29 +1182,19 @@ pub fn repro(
     )?;
     let md = markdown(&exp, &results, &nums, opts.scale);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
-    let mut frame = DataFrame::new_infer_height(vec![
-        Column::new(
-            "case".into(),
-            results.iter().map(|r| r.label.clone()).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "file_case".into(),
-            results
-                .iter()
-                .map(|r| r.case_label.clone())
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "realisation".into(),
-            results
-                .iter()
-                .map(|r| r.realisation as u64 + 1)
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "seed".into(),
-            results.iter().map(|r| r.seed).collect::<Vec<_>>(),
-        ),
+    let identity: Vec<(&str, &str, usize, u64)> = results
+        .iter()
+        .map(|r| {
+            (
+                r.label.as_str(),
+                r.case_label.as_str(),
+                r.realisation,
+                r.seed,
+            )
+        })
+        .collect();
+    let mut columns = crate::report::identity_columns(&identity);
+    columns.extend([
         Column::new(
             "gap_depth".into(),
             nums.iter().map(|n| n.gap_depth).collect::<Vec<_>>(),
@@ -1261,7 +1251,8 @@ pub fn repro(
                 })
                 .collect::<Vec<_>>(),
         ),
-    ])?;
+    ]);
+    let mut frame = DataFrame::new_infer_height(columns)?;
     for (k, radius) in exp.output.wake_radii.iter().enumerate() {
         frame.with_column(Column::new(
             format!("wake_contrast_{radius}au").into(),

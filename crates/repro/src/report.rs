@@ -28,7 +28,7 @@ pub fn ring_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
             }
         })
         .collect();
-    let mut columns = identity_columns(results);
+    let mut columns = ring_identity_columns(results);
     columns.extend([
         col_f("alpha", &|r| r.alpha),
         Column::new(
@@ -62,32 +62,33 @@ pub fn ring_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
 }
 
 /// The columns that say which run a row is: `case` (the run's label), `file_case` (the
-/// file's case it realises), `realisation` (1-based) and `seed`.
-pub fn identity_columns(results: &[RingCaseResult]) -> Vec<Column> {
+/// file's case it realises), `realisation` (1-based) and `seed`; one row per
+/// (label, file's case, 0-based realisation, seed).
+pub fn identity_columns(rows: &[(&str, &str, usize, u64)]) -> Vec<Column> {
     vec![
         Column::new(
             "case".into(),
-            results.iter().map(|r| r.label.clone()).collect::<Vec<_>>(),
+            rows.iter().map(|r| r.0.to_owned()).collect::<Vec<_>>(),
         ),
         Column::new(
             "file_case".into(),
-            results
-                .iter()
-                .map(|r| r.case_label().to_owned())
-                .collect::<Vec<_>>(),
+            rows.iter().map(|r| r.1.to_owned()).collect::<Vec<_>>(),
         ),
         Column::new(
             "realisation".into(),
-            results
-                .iter()
-                .map(|r| r.realisation as u64 + 1)
-                .collect::<Vec<_>>(),
+            rows.iter().map(|r| r.2 as u64 + 1).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "seed".into(),
-            results.iter().map(|r| r.seed).collect::<Vec<_>>(),
-        ),
+        Column::new("seed".into(), rows.iter().map(|r| r.3).collect::<Vec<_>>()),
     ]
+}
+
+/// [`identity_columns`] of ring results.
+pub fn ring_identity_columns(results: &[RingCaseResult]) -> Vec<Column> {
+    let rows: Vec<(&str, &str, usize, u64)> = results
+        .iter()
+        .map(|r| (r.label.as_str(), r.case_label(), r.realisation, r.seed))
+        .collect();
+    identity_columns(&rows)
 }
 
 /// The mean of a series (NaN when empty).
