@@ -44,14 +44,24 @@ pub fn values<T>(group: &[&T], measure: impl Fn(&T) -> f64) -> Vec<f64> {
 /// values are left out; `format` writes one number).
 pub fn cell(values: &[f64], format: impl Fn(f64) -> String) -> String {
     let e = Ensemble::of(values);
-    match e.n {
-        0 => "—".to_owned(),
-        1 => format(e.mean),
-        _ => format!(
+    if e.n == 0 {
+        "—".to_owned()
+    } else {
+        mean_and_error(&e, format)
+    }
+}
+
+/// "mean ± s.e." of an ensemble, the mean alone below two members (the error is written
+/// without a sign, whatever `format` does with one).
+fn mean_and_error(e: &Ensemble, format: impl Fn(f64) -> String) -> String {
+    if e.n < 2 {
+        format(e.mean)
+    } else {
+        format!(
             "{} ± {}",
             format(e.mean),
             format(e.standard_error).trim_start_matches('+')
-        ),
+        )
     }
 }
 
@@ -106,15 +116,7 @@ pub fn orderings_markdown<T: Realised>(
         );
         for (_, m) in measures {
             let d = paired(h, l, *m);
-            let diff = if d.n < 2 {
-                format(d.mean)
-            } else {
-                format!(
-                    "{} ± {}",
-                    format(d.mean),
-                    format(d.standard_error).trim_start_matches('+')
-                )
-            };
+            let diff = mean_and_error(&d, &format);
             line.push_str(&format!(" {diff} | {} |", Verdict::of(&d).phrase()));
         }
         lines.push(line);
