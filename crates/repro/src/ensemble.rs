@@ -51,6 +51,36 @@ pub fn cell(values: &[f64], format: impl Fn(f64) -> String) -> String {
     }
 }
 
+/// A cell whose precision follows its error: for several realisations the standard error to
+/// one significant digit (two when that digit is 1) and the mean to the same decimal place
+/// ("17.92 ± 0.02", "104.0 ± 0.3"); one realisation is written by `single`, none as "—".
+pub fn cell_to_error(values: &[f64], single: impl Fn(f64) -> String) -> String {
+    let e = Ensemble::of(values);
+    if e.n == 0 {
+        return "—".to_owned();
+    }
+    if e.n < 2 || !(e.standard_error > 0.0) || !e.standard_error.is_finite() {
+        return single(e.mean);
+    }
+    let exponent = e.standard_error.log10().floor() as i32;
+    let leading = e.standard_error / 10f64.powi(exponent);
+    let last_digit = if leading < 2.0 {
+        exponent - 1
+    } else {
+        exponent
+    };
+    let decimals = (-last_digit).max(0) as usize;
+    let quantum = 10f64.powi(last_digit);
+    let round = |v: f64| (v / quantum).round() * quantum;
+    format!(
+        "{:.*} ± {:.*}",
+        decimals,
+        round(e.mean),
+        decimals,
+        round(e.standard_error)
+    )
+}
+
 /// "mean ± s.e." of an ensemble, the mean alone below two members (the error is written
 /// without a sign, whatever `format` does with one).
 fn mean_and_error(e: &Ensemble, format: impl Fn(f64) -> String) -> String {
@@ -229,5 +259,18 @@ mod tests {
         assert_eq!(range(&[1.0, 3.0], f), "[1.0, 3.0]");
         assert_eq!(cell(&[f64::NAN], f), "—");
         assert_eq!(cell(&[1.0, 3.0], |v| format!("{v:+.1}")), "+2.0 ± 1.0");
+    }
+
+    #[test]
+    fn cells_to_error_round_the_mean_where_the_error_ends() {
+        let single = |v: f64| format!("{v:.3}");
+        // s.e. of [a, b] is |a − b|/2.
+        assert_eq!(cell_to_error(&[17.9, 17.94], single), "17.92 ± 0.02");
+        assert_eq!(cell_to_error(&[10.0, 10.24], single), "10.12 ± 0.12");
+        assert_eq!(cell_to_error(&[103.7, 104.3], single), "104.0 ± 0.3");
+        assert_eq!(cell_to_error(&[1000.0, 1600.0], single), "1300 ± 300");
+        assert_eq!(cell_to_error(&[2.5], single), "2.500");
+        assert_eq!(cell_to_error(&[2.5, 2.5], single), "2.500");
+        assert_eq!(cell_to_error(&[], single), "—");
     }
 }

@@ -198,7 +198,7 @@ pub fn table2_markdown(
             crate::ensemble::cell(&of(|r| r.delta_sigma_trend), f2),
             crate::ensemble::cell(&of(|r| r.variance_growth), f2),
             crate::ensemble::cell(&of(|r| r.effective_viscosity), e3),
-            crate::ensemble::cell(&of(|r| r.viscosity_constant), g3),
+            crate::ensemble::cell_to_error(&of(|r| r.viscosity_constant), g3),
             crate::ensemble::cell(&of(|r| r.alpha_ss), e3),
             fmt(mean(&of(|r| mean(&r.mean_multiplier))), 3),
             mean(&of(|r| r.stats.substeps as f64)),
