@@ -231,7 +231,7 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
         return Ok(());
     }
     let md = match meta.kind.as_str() {
-        "ring_spreading" => repro::report::repro_ring(file, root, opts)?.markdown,
+        "ring_spreading" => repro::ring_spreading::repro_ring(file, root, opts)?.markdown,
         "switch_values" => repro::switch_values::repro(file, root, opts)?.0,
         "switch_map" => repro::switch_map::repro(file, root, opts)?,
         "alignments" => repro::alignments::repro(file, root, opts)?,

@@ -24,8 +24,8 @@ fn run(
     opts: &RunOptions,
 ) -> anyhow::Result<(RingExperiment, Vec<RingCaseResult>, PathBuf)> {
     let (exp, results, out, seed, threads, total) =
-        crate::report::run_ring_file(file, root, opts, &[])?;
-    crate::report::run_record(file, root, opts, &exp, seed, threads, total, &results)?
+        ring_spreading::run_ring_file(file, root, opts, &[])?;
+    ring_spreading::run_record(file, root, opts, &exp, seed, threads, total, &results)?
         .write(&out)?;
     Ok((exp, results, out))
 }
@@ -80,7 +80,7 @@ fn run_resuming(
         };
         let kept: Vec<RingCaseResult> = done.values().cloned().collect();
         let (_, results, _, _, threads, total) =
-            crate::report::run_ring_file(file, root, &sub, &kept)?;
+            ring_spreading::run_ring_file(file, root, &sub, &kept)?;
         (results, threads, total)
     };
     let mut resumed = Vec::new();
@@ -94,7 +94,7 @@ fn run_resuming(
         }
     }
     let mut record =
-        crate::report::run_record(file, root, opts, &exp, seed, threads, total, &results)?;
+        ring_spreading::run_record(file, root, opts, &exp, seed, threads, total, &results)?;
     record.resumed_cases = resumed;
     record.resumed_wall_seconds = earlier_wall;
     record.write(&out)?;
@@ -224,7 +224,7 @@ pub fn table3_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
     };
     let exact = |r: &RingCaseResult, k: usize| r.alignments_exact_count_h.first().map(|a| a[k]);
     let exact_end = |r: &RingCaseResult, k: usize| r.alignments_exact_count_h.last().map(|a| a[k]);
-    let mut columns = crate::report::ring_identity_columns(results);
+    let mut columns = ring_spreading::ring_identity_columns(results);
     columns.extend([
         col("alpha", &|r| Some(r.alpha)),
         Column::new(
@@ -477,7 +477,7 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
         &out,
         "alignment_timeseries",
     )?;
-    crate::plots::alignment_excess(&results, &out.join("excess_vs_time"))?;
+    ring_spreading::plots::alignment_excess(&results, &out.join("excess_vs_time"))?;
     let md = table3_markdown(&exp, &results, opts.scale);
     std::fs::write(out.join(format!("{name}.md")), &md)?;
     Ok(md)

@@ -59,7 +59,7 @@ pub fn cell_to_error(values: &[f64], single: impl Fn(f64) -> String) -> String {
     if e.n == 0 {
         return "—".to_owned();
     }
-    if e.n < 2 || !(e.standard_error > 0.0) || !e.standard_error.is_finite() {
+    if e.n < 2 || !e.standard_error.is_finite() || e.standard_error <= 0.0 {
         return single(e.mean);
     }
     let exponent = e.standard_error.log10().floor() as i32;

@@ -46,7 +46,8 @@ fn table2_ensemble_of_two_realisations() {
     let cases = ["α=0.0 None", "α=1.0 None", "α=1.0 B", "α=1.0 NK"];
     let ens = dir.join("ensemble");
     let outcome =
-        repro::report::repro_ring(&file, &root(), &opts(&ens, Some(2), &cases, &[])).unwrap();
+        repro::ring_spreading::repro_ring(&file, &root(), &opts(&ens, Some(2), &cases, &[]))
+            .unwrap();
     let r = &outcome.results;
     assert_eq!(r.len(), 8);
     let labels: Vec<&str> = r.iter().map(|c| c.label.as_str()).collect();
@@ -65,7 +66,8 @@ fn table2_ensemble_of_two_realisations() {
     // Realisation 1 is bit for bit the single run of the file's seed.
     let single = dir.join("single");
     let one =
-        repro::report::repro_ring(&file, &root(), &opts(&single, None, &["α=1.0 B"], &[])).unwrap();
+        repro::ring_spreading::repro_ring(&file, &root(), &opts(&single, None, &["α=1.0 B"], &[]))
+            .unwrap();
     let b1 = r.iter().find(|c| c.label == "α=1.0 B #1").unwrap();
     assert_eq!(one.results[0].sigma_max, b1.sigma_max);
     assert_eq!(one.results[0].label, "α=1.0 B");
@@ -104,10 +106,12 @@ fn table2_ensemble_of_two_realisations() {
 
     // `--case LABEL #k` picks one realisation; parts merged equal the ensemble's rows.
     let (p1, p2) = (dir.join("p1"), dir.join("p2"));
-    repro::report::repro_ring(&file, &root(), &opts(&p1, Some(2), &["α=1.0 B #1"], &[])).unwrap();
-    repro::report::repro_ring(&file, &root(), &opts(&p2, Some(2), &["α=1.0 B #2"], &[])).unwrap();
+    repro::ring_spreading::repro_ring(&file, &root(), &opts(&p1, Some(2), &["α=1.0 B #1"], &[]))
+        .unwrap();
+    repro::ring_spreading::repro_ring(&file, &root(), &opts(&p2, Some(2), &["α=1.0 B #2"], &[]))
+        .unwrap();
     let merged = dir.join("merged");
-    let m = repro::report::repro_ring(
+    let m = repro::ring_spreading::repro_ring(
         &file,
         &root(),
         &opts(&merged, Some(2), &["α=1.0 B"], &[p1, p2]),

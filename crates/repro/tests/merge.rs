@@ -52,9 +52,9 @@ fn ring_cases_run_apart_and_merged_equal_one_run() {
     let dir = scratch("ring");
     let labels = ["α=1.0 B", "α=1.0 NK"];
     let (p0, p1) = (dir.join("p0"), dir.join("p1"));
-    repro::report::repro_ring(&file, &root(), &opts(&p0, Some(&labels[..1]), &[])).unwrap();
-    repro::report::repro_ring(&file, &root(), &opts(&p1, Some(&labels[1..]), &[])).unwrap();
-    let merged = repro::report::repro_ring(
+    repro::ring_spreading::repro_ring(&file, &root(), &opts(&p0, Some(&labels[..1]), &[])).unwrap();
+    repro::ring_spreading::repro_ring(&file, &root(), &opts(&p1, Some(&labels[1..]), &[])).unwrap();
+    let merged = repro::ring_spreading::repro_ring(
         &file,
         &root(),
         &opts(
@@ -64,7 +64,7 @@ fn ring_cases_run_apart_and_merged_equal_one_run() {
         ),
     )
     .unwrap();
-    let single = repro::report::repro_ring(
+    let single = repro::ring_spreading::repro_ring(
         &file,
         &root(),
         &opts(&dir.join("single"), Some(&labels), &[]),
@@ -100,7 +100,7 @@ fn ring_cases_run_apart_and_merged_equal_one_run() {
         seed: Some(7),
         ..opts(&dir.join("x"), Some(&labels), std::slice::from_ref(&p0))
     };
-    let err = repro::report::repro_ring(&file, &root(), &other_seed)
+    let err = repro::ring_spreading::repro_ring(&file, &root(), &other_seed)
         .err()
         .unwrap();
     assert!(
@@ -111,7 +111,7 @@ fn ring_cases_run_apart_and_merged_equal_one_run() {
         scale: Scale::Paper,
         ..opts(&dir.join("x"), Some(&labels), std::slice::from_ref(&p0))
     };
-    let err = repro::report::repro_ring(&file, &root(), &paper)
+    let err = repro::ring_spreading::repro_ring(&file, &root(), &paper)
         .err()
         .unwrap();
     assert!(

@@ -3,8 +3,9 @@
 //! thread counts.
 
 use repro::Scale;
-use repro::report::{repro_ring, significant};
+use repro::report::significant;
 use repro::ring_spreading;
+use repro::ring_spreading::repro_ring;
 use repro::ring_spreading::run_case;
 use repro::runner::{RunOptions, with_threads};
 use std::path::{Path, PathBuf};

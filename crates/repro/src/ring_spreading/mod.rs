@@ -1,6 +1,14 @@
 //! The ring-spreading experiment (Sect. 6.1, Table 2): a Gaussian ring on Keplerian orbits,
 //! evolved under the star's gravity and AV, and the fall of its peak surface density.
 
+pub mod cases;
+pub mod file;
+pub mod plots;
+pub mod table;
+
+pub use file::{RingOutcome, RingRun, repro_ring, run_record, run_ring_file};
+pub use table::{ring_frame, ring_identity_columns, ring_time_series, table2_markdown};
+
 use crate::config::{ConfigError, Meta, Numerics, RingSetup, Scale, validate_gas};
 use crate::ic::gaussian_ring;
 use crate::runner::{Progress, RunCache};
