@@ -274,12 +274,11 @@ impl Numerics {
     }
 
     /// The engine configuration these numerics give, with the physics of a run: pressure on
-    /// or off, the isothermal sound speed (T in K, μ), α, β and the "∇·v < 0 only" gate.
+    /// or off, the sound speed (of pressure and AV), α, β and the "∇·v < 0 only" gate.
     pub fn engine_config(
         &self,
         pressure: bool,
-        temperature: f64,
-        mean_molecular_weight: f64,
+        sound_speed: sph_core::eos::SoundSpeed,
         alpha: f64,
         beta: f64,
         av_only_where_converging: bool,
@@ -288,12 +287,7 @@ impl Numerics {
             kernel: self.kernel,
             neighbours: self.neighbours,
             pressure,
-            sound_speed: sph_core::eos::SoundSpeed::Uniform {
-                sound_speed: sph_core::units::isothermal_sound_speed(
-                    temperature,
-                    mean_molecular_weight,
-                ),
-            },
+            sound_speed,
             alpha,
             beta,
             av_only_where_converging,

@@ -252,12 +252,12 @@ pub fn run_case(
     let initial_mass: f64 = mass.iter().sum();
     let h0 = crate::ic::ring_initial_h(ring, exp.numerics.neighbours, mass[0]);
     let beta = case.beta.unwrap_or(exp.physics.beta);
-    let mut cfg =
-        exp.numerics
-            .engine_config(exp.physics.pressure, 10.0, 2.35, case.alpha, beta, false);
-    cfg.sound_speed = SoundSpeed::Uniform {
+    let sound_speed = SoundSpeed::Uniform {
         sound_speed: exp.physics.sound_speed,
     };
+    let cfg =
+        exp.numerics
+            .engine_config(exp.physics.pressure, sound_speed, case.alpha, beta, false);
     let start = std::time::Instant::now();
     let mut sim = Simulation::new(
         Particles::new(pos, vel, mass, h0)?,

@@ -218,8 +218,7 @@ fn engine_config(exp: &PeriodicityExperiment) -> SimulationConfig {
     let p = &exp.physics;
     exp.numerics.engine_config(
         p.pressure,
-        p.temperature,
-        p.mean_molecular_weight,
+        sph_core::eos::SoundSpeed::isothermal(p.temperature, p.mean_molecular_weight),
         p.alpha,
         p.beta,
         false,

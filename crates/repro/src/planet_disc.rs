@@ -271,8 +271,7 @@ impl PlanetExperiment {
         let p = &self.physics;
         self.numerics.engine_config(
             true,
-            p.temperature,
-            p.mean_molecular_weight,
+            sph_core::eos::SoundSpeed::isothermal(p.temperature, p.mean_molecular_weight),
             case.alpha,
             p.beta,
             false,

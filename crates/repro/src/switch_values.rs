@@ -134,12 +134,10 @@ fn measuring_config(exp: &SwitchValuesExperiment, neighbours: f64) -> Simulation
         kernel: exp.numerics.kernel,
         neighbours,
         pressure: false,
-        sound_speed: SoundSpeed::Uniform {
-            sound_speed: units::isothermal_sound_speed(
-                exp.settling.temperature,
-                exp.settling.mean_molecular_weight,
-            ),
-        },
+        sound_speed: SoundSpeed::isothermal(
+            exp.settling.temperature,
+            exp.settling.mean_molecular_weight,
+        ),
         alpha: 0.0,
         beta: 0.0,
         dt_max: units::years_to_code(exp.numerics.sample_interval_years),
@@ -411,8 +409,7 @@ pub fn settle(
     )?;
     let cfg = n.engine_config(
         s.pressure,
-        s.temperature,
-        s.mean_molecular_weight,
+        sph_core::eos::SoundSpeed::isothermal(s.temperature, s.mean_molecular_weight),
         s.alpha,
         s.beta,
         false,

@@ -20,6 +20,14 @@ pub enum SoundSpeed {
 }
 
 impl SoundSpeed {
+    /// The uniform sound speed of isothermal gas at `temperature` (K) with mean molecular
+    /// weight `mean_molecular_weight`: c = sqrt(k_B T / μ m_H), in code units.
+    pub fn isothermal(temperature: f64, mean_molecular_weight: f64) -> SoundSpeed {
+        SoundSpeed::Uniform {
+            sound_speed: crate::units::isothermal_sound_speed(temperature, mean_molecular_weight),
+        }
+    }
+
     /// Sound speed at position `x`.
     #[inline]
     pub fn at<const D: usize>(&self, x: &Vector<D>) -> f64 {

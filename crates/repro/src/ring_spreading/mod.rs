@@ -418,8 +418,7 @@ pub fn simulation_config(exp: &RingExperiment, case: &Case) -> SimulationConfig 
     let p = &exp.physics;
     exp.numerics.engine_config(
         case.pressure.unwrap_or(p.pressure),
-        p.temperature,
-        p.mean_molecular_weight,
+        sph_core::eos::SoundSpeed::isothermal(p.temperature, p.mean_molecular_weight),
         case.alpha,
         p.beta,
         cfg_gate(exp, case),
