@@ -80,13 +80,13 @@ pub fn local_alpha<const D: usize>(
         let rij = ctx.domain.separation(&xi, &p.position[j]);
         let r = rij.norm();
         r_sum += sign(j) * p.mass[j] * prm.kernel.value::<D>(r, hi);
-        let approach = if r > 0.0 {
-            (vel_i - ctx.velocity[j]).dot(&rij) / r
-        } else {
-            0.0
-        };
-        let cbar = 0.5 * (p.sound_speed[i] + p.sound_speed[j]);
-        vsig = vsig.max(cbar - approach.min(0.0));
+        let c = (p.sound_speed[i], p.sound_speed[j]);
+        vsig = vsig.max(crate::pair_signal_speed(
+            c,
+            &(vel_i - ctx.velocity[j]),
+            &rij,
+            r,
+        ));
     }
     let big_r = r_sum / p.density[i];
     let xi_lim = limiter(v, big_r);

@@ -128,9 +128,13 @@ fn indicator_of<const D: usize>(
         }
         let dw = kernel.derivative::<D>(r, hi);
         grad_p += rij * (p.mass[j] / p.density[j] * (pressure(j) - p_i) * dw / r);
-        let approach = (vi - ctx.velocity[j]).dot(&rij) / r;
-        let cbar = 0.5 * (p.sound_speed[i] + p.sound_speed[j]);
-        vsig = vsig.max(cbar - approach.min(0.0));
+        let c = (p.sound_speed[i], p.sound_speed[j]);
+        vsig = vsig.max(crate::pair_signal_speed(
+            c,
+            &(vi - ctx.velocity[j]),
+            &rij,
+            r,
+        ));
     }
     let norm = grad_p.norm();
     let n = if norm > 0.0 {

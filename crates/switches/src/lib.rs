@@ -57,6 +57,21 @@ pub(crate) fn restore_columns(
     Ok(())
 }
 
+/// The signal speed of a pair for the switches' decay and detector normalisation (Cullen &
+/// Dehnen 2010, Sect. 2.3): v_sig,ij = (c_i + c_j)/2 − min(0, v_ij·r_ij/|r_ij|), with
+/// v_ij = v_i − v_j and r_ij = r_i − r_j (0 for coincident particles); v_sig,i is its
+/// maximum over the neighbours, at least c_i.
+#[inline]
+pub(crate) fn pair_signal_speed<const D: usize>(
+    (c_i, c_j): (f64, f64),
+    v_ij: &sph_core::Vector<D>,
+    r_ij: &sph_core::Vector<D>,
+    r: f64,
+) -> f64 {
+    let approach = if r > 0.0 { v_ij.dot(r_ij) / r } else { 0.0 };
+    0.5 * (c_i + c_j) - approach.min(0.0)
+}
+
 /// The factor 1/α that turns α_i into multipliers f_i = α_i/α (0 where α = 0).
 pub(crate) fn multiplier_scale(alpha_ref: f64) -> f64 {
     if alpha_ref > 0.0 {
