@@ -7,11 +7,9 @@
 
 use repro::Scale;
 use repro::runner::{self, RunOptions, RunRecord, Stopped};
-use std::path::{Path, PathBuf};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::root;
 
 #[test]
 fn ctrl_c_writes_the_finished_cases_and_resume_completes_the_table() {

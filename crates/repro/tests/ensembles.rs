@@ -10,16 +10,7 @@ use repro::runner::RunOptions;
 use std::path::{Path, PathBuf};
 
 mod common;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sph-av-test-ens-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use common::{root, scratch};
 
 fn opts(out: &Path, seeds: Option<usize>, cases: &[&str], merge: &[PathBuf]) -> RunOptions {
     RunOptions {

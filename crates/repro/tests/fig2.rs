@@ -4,13 +4,9 @@
 use repro::Scale;
 use repro::report::significant;
 use repro::runner::RunOptions;
-use std::path::{Path, PathBuf};
 
 mod common;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::root;
 
 #[test]
 fn fig2_at_ci_scale() {

@@ -4,13 +4,10 @@
 use polars::prelude::SerReader;
 use repro::Scale;
 use repro::planet_disc::{Interrupted, PlanetExperiment, run_case};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 mod common;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::root;
 
 /// The fig5 experiment shrunk further than its CI scale, so that three runs of a case stay
 /// within seconds: 3000 particles, 6 yr.

@@ -4,13 +4,10 @@
 use repro::Scale;
 use repro::report::significant;
 use repro::runner::RunOptions;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 mod common;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::root;
 
 #[test]
 fn keplerian_ring_at_ci_scale() {

@@ -5,15 +5,8 @@ use repro::Scale;
 use repro::runner::RunOptions;
 use std::path::{Path, PathBuf};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sph-av-test-merge-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+mod common;
+use common::{root, scratch};
 
 fn opts(out: &Path, cases: Option<&[&str]>, merge: &[PathBuf]) -> RunOptions {
     RunOptions {

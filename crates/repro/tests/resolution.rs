@@ -6,9 +6,8 @@ use repro::Scale;
 use repro::runner::RunOptions;
 use std::path::{Path, PathBuf};
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+mod common;
+use common::root;
 
 /// A member folder as `repro` writes it: run.toml with its scale, and the table.
 fn member(dir: &Path, name: &str, particles: u64, gap_b: f64, gap_nk: f64, scale: &str) {

@@ -5,13 +5,9 @@ use repro::Scale;
 use repro::runner::RunOptions;
 use repro::switch_values::{add_convergence, repro, zone_members};
 use sph_core::Vector;
-use std::path::{Path, PathBuf};
 
 mod common;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::root;
 
 #[test]
 fn convergence_zone_points_at_its_centre_and_peaks_at_the_amplitude() {

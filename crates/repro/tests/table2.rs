@@ -8,19 +8,10 @@ use repro::ring_spreading;
 use repro::ring_spreading::repro_ring;
 use repro::ring_spreading::run_case;
 use repro::runner::{RunOptions, with_threads};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 mod common;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sph-av-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use common::{root, scratch};
 
 #[test]
 fn table2_at_ci_scale() {

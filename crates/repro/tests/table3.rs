@@ -5,19 +5,9 @@
 use repro::Scale;
 use repro::report::significant;
 use repro::runner::RunOptions;
-use std::path::{Path, PathBuf};
 
 mod common;
-
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("sph-av-test-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    dir
-}
+use common::{root, scratch};
 
 fn column(frame: &polars::prelude::DataFrame, name: &str) -> Vec<f64> {
     let ca = frame.column(name).unwrap().f64().unwrap();

@@ -1,7 +1,21 @@
-//! What the CI-scale tests of every kind check of the particle snapshots they write.
+//! What the CI-scale tests share: the project root, scratch folders, and what every kind's
+//! test checks of the particle snapshots it writes. (Each test binary uses a part of it.)
+#![allow(dead_code)]
 
 use polars::prelude::*;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+
+/// The project root (where `experiments/` is).
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+/// An empty scratch folder for one test, unique to this process.
+pub fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("sph-av-test-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
 
 /// A snapshot file: sarracen's columns (x, y, vx, vy, h, rho, m) plus id and the AV
 /// multiplier, every value finite, h, ρ, m > 0, the units in the metadata, and the grad-h
