@@ -81,6 +81,26 @@ pub fn cell_to_error(values: &[f64], single: impl Fn(f64) -> String) -> String {
     )
 }
 
+/// [`cell_to_error`] in scientific notation, mean and error in the mean's power of ten:
+/// "(5.2122 ± 0.0057)e-5"; one realisation is written by `single`, none as "—".
+pub fn cell_to_error_scientific(values: &[f64], single: impl Fn(f64) -> String) -> String {
+    let e = Ensemble::of(values);
+    if e.n == 0 {
+        return "—".to_owned();
+    }
+    if e.n < 2 || !e.standard_error.is_finite() || e.standard_error <= 0.0 || e.mean == 0.0 {
+        return single(e.mean);
+    }
+    let power = e.mean.abs().log10().floor() as i32;
+    let scale = 10f64.powi(power);
+    let mantissas: Vec<f64> = values
+        .iter()
+        .filter(|v| !v.is_nan())
+        .map(|v| v / scale)
+        .collect();
+    format!("({})e{power}", cell_to_error(&mantissas, single))
+}
+
 /// "mean ± s.e." of an ensemble, the mean alone below two members (the error is written
 /// without a sign, whatever `format` does with one).
 fn mean_and_error(e: &Ensemble, format: impl Fn(f64) -> String) -> String {
@@ -272,5 +292,21 @@ mod tests {
         assert_eq!(cell_to_error(&[2.5], single), "2.500");
         assert_eq!(cell_to_error(&[2.5, 2.5], single), "2.500");
         assert_eq!(cell_to_error(&[], single), "—");
+    }
+
+    #[test]
+    fn scientific_cells_to_error_share_the_mean_s_power_of_ten() {
+        let single = |v: f64| format!("{v:.3e}");
+        // mean 5.21e-5, s.e. |a − b|/2 = 5e-8 = 0.005e-5.
+        assert_eq!(
+            cell_to_error_scientific(&[5.205e-5, 5.215e-5], single),
+            "(5.210 ± 0.005)e-5"
+        );
+        assert_eq!(
+            cell_to_error_scientific(&[-2.0e-3, -2.6e-3], single),
+            "(-2.3 ± 0.3)e-3"
+        );
+        assert_eq!(cell_to_error_scientific(&[7.0e-4], single), "7.000e-4");
+        assert_eq!(cell_to_error_scientific(&[f64::NAN], single), "—");
     }
 }
