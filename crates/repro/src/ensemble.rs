@@ -62,8 +62,11 @@ pub fn cell_to_error(values: &[f64], single: impl Fn(f64) -> String) -> String {
     if e.n < 2 || !e.standard_error.is_finite() || e.standard_error <= 0.0 {
         return single(e.mean);
     }
-    let exponent = e.standard_error.log10().floor() as i32;
-    let leading = e.standard_error / 10f64.powi(exponent);
+    // The leading digit of the error, read a hair above its value so that an error that is
+    // 0.2 up to round-off (0.19999999999999996) counts as 0.2, not as 0.1999.
+    let error = e.standard_error * (1.0 + 1e-9);
+    let exponent = error.log10().floor() as i32;
+    let leading = error / 10f64.powi(exponent);
     let last_digit = if leading < 2.0 {
         exponent - 1
     } else {
@@ -289,6 +292,8 @@ mod tests {
         assert_eq!(cell_to_error(&[10.0, 10.24], single), "10.12 ± 0.12");
         assert_eq!(cell_to_error(&[103.7, 104.3], single), "104.0 ± 0.3");
         assert_eq!(cell_to_error(&[1000.0, 1600.0], single), "1300 ± 300");
+        // s.e. 0.2 up to round-off: one digit, as for 0.2 itself.
+        assert_eq!(cell_to_error(&[-2.0, -2.4], single), "-2.2 ± 0.2");
         assert_eq!(cell_to_error(&[2.5], single), "2.500");
         assert_eq!(cell_to_error(&[2.5, 2.5], single), "2.500");
         assert_eq!(cell_to_error(&[], single), "—");
