@@ -5,12 +5,17 @@
 //! experiment (the same disc at other particle numbers) and writes one table of the numbers
 //! against N per switch, the cost (particle updates per particle per year) at each N, and,
 //! for the pair of switches it compares, whether their difference keeps its sign as the
-//! resolution grows.
+//! resolution grows. A member run with several realisations (`seeds = N`) enters as the
+//! mean over them with its standard error, and its difference of the pair as the mean
+//! paired difference with the verdict on its 95 % interval (as the ensembles judge the
+//! paper's orderings, [`crate::ensemble`]).
 
 use crate::config::{ConfigError, Meta};
+use crate::ensemble::cell;
 use crate::runner::RunOptions;
 use crate::validate::{Checker, Validate};
 use anyhow::Context;
+use diagnostics::stats::{Ensemble, Verdict};
 use polars::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -91,11 +96,70 @@ const QUANTITIES: [(&str, &str); 5] = [
     ),
 ];
 
-/// One member's table, by case label.
+/// One member's table. With several realisations (`[experiment] seeds`) a case has one row
+/// per realisation, labelled `LABEL #k` with `file_case = LABEL`; the study groups the rows
+/// by the file's case.
 struct Member {
     name: String,
     particles: u64,
     frame: DataFrame,
+}
+
+impl Member {
+    /// The file's case of each row: `file_case` where the table has it, else `case`.
+    fn file_cases(&self) -> anyhow::Result<Vec<String>> {
+        let column = if self.frame.column("file_case").is_ok() {
+            "file_case"
+        } else {
+            "case"
+        };
+        Ok(self
+            .frame
+            .column(column)?
+            .str()?
+            .iter()
+            .map(|l| l.unwrap_or_default().to_owned())
+            .collect())
+    }
+
+    /// The realisation (1-based) of each row; 1 throughout for a table without the column.
+    fn realisations(&self) -> anyhow::Result<Vec<u64>> {
+        match self.frame.column("realisation") {
+            Ok(c) => Ok(c
+                .cast(&DataType::UInt64)?
+                .u64()?
+                .iter()
+                .map(|r| r.unwrap_or(1))
+                .collect()),
+            Err(_) => Ok(vec![1; self.frame.height()]),
+        }
+    }
+
+    /// `column` of `case`'s rows: (realisation, value), in order of realisation.
+    fn values(&self, case: &str, column: &str) -> anyhow::Result<Vec<(u64, f64)>> {
+        let c = self.frame.column(column)?.cast(&DataType::Float64)?;
+        let c = c.f64()?;
+        let mut out: Vec<(u64, f64)> = self
+            .file_cases()?
+            .iter()
+            .zip(self.realisations()?)
+            .enumerate()
+            .filter(|(_, (l, _))| l.as_str() == case)
+            .filter_map(|(row, (_, k))| c.get(row).map(|v| (k, v)))
+            .collect();
+        out.sort_by_key(|&(k, _)| k);
+        Ok(out)
+    }
+
+    /// The most realisations any case of this member has.
+    fn realisation_count(&self) -> anyhow::Result<usize> {
+        let cases = self.file_cases()?;
+        Ok(cases
+            .iter()
+            .map(|c| cases.iter().filter(|d| *d == c).count())
+            .max()
+            .unwrap_or(0))
+    }
 }
 
 fn read_member(dir: &Path, name: &str, scale: crate::Scale) -> anyhow::Result<Member> {
@@ -136,14 +200,16 @@ fn read_member(dir: &Path, name: &str, scale: crate::Scale) -> anyhow::Result<Me
     })
 }
 
-fn value(frame: &DataFrame, case: &str, column: &str) -> anyhow::Result<Option<f64>> {
-    let labels = frame.column("case")?.str()?;
-    let Some(row) = labels.iter().position(|l| l == Some(case)) else {
-        return Ok(None);
-    };
-    let c = frame.column(column)?;
-    let c = c.cast(&DataType::Float64)?;
-    Ok(c.f64()?.get(row))
+/// The paired differences a − b over the realisations both cases have.
+fn paired(a: &[(u64, f64)], b: &[(u64, f64)]) -> Ensemble {
+    let (mut x, mut y) = (Vec::new(), Vec::new());
+    for &(k, v) in a {
+        if let Some(&(_, w)) = b.iter().find(|(j, _)| *j == k) {
+            x.push(v);
+            y.push(w);
+        }
+    }
+    Ensemble::paired_difference(&x, &y)
 }
 
 /// The wake-contrast columns of a member's table (`wake_contrast_<R>au`).
@@ -176,9 +242,9 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
         .collect::<anyhow::Result<_>>()?;
     let mut cases: Vec<String> = Vec::new();
     for m in &members {
-        for l in m.frame.column("case")?.str()?.iter().flatten() {
-            if !cases.iter().any(|c| c == l) {
-                cases.push(l.to_owned());
+        for l in m.file_cases()? {
+            if !cases.contains(&l) {
+                cases.push(l);
             }
         }
     }
@@ -187,6 +253,11 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
         .map(|(c, n)| (c.to_string(), n.to_string()))
         .collect();
     quantities.splice(2..2, wake_columns(&members[0].frame));
+    let counts: Vec<usize> = members
+        .iter()
+        .map(Member::realisation_count)
+        .collect::<anyhow::Result<_>>()?;
+    let several = counts.iter().any(|&n| n > 1);
 
     // One row per (quantity, case), one column per member.
     let mut md = format!(
@@ -194,49 +265,62 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
         exp.experiment.name, exp.experiment.description
     );
     md.push_str("| quantity | case |");
-    for m in &members {
-        md.push_str(&format!(" N = {} ({}) |", m.particles, m.name));
+    for (m, &n) in members.iter().zip(&counts) {
+        let realisations = if n > 1 {
+            format!(", {n} realisations")
+        } else {
+            String::new()
+        };
+        md.push_str(&format!(
+            " N = {} ({}{realisations}) |",
+            m.particles, m.name
+        ));
     }
     md.push_str("\n|---|---|");
     md.push_str(&"---|".repeat(members.len()));
     md.push('\n');
-    let (mut q_col, mut case_col, mut n_col, mut v_col) =
-        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    let mut rows = Rows::default();
+    let four = |v: f64| format!("{v:.4}");
     for (column, title) in &quantities {
         for case in &cases {
             md.push_str(&format!("| {title} | {case} |"));
             for m in &members {
-                let v = value(&m.frame, case, column)?;
-                md.push_str(&match v {
-                    Some(v) => format!(" {v:.4} |"),
-                    None => " — |".to_owned(),
-                });
-                q_col.push(column.clone());
-                case_col.push(case.clone());
-                n_col.push(m.particles);
-                v_col.push(v);
+                let values: Vec<f64> = m.values(case, column)?.iter().map(|p| p.1).collect();
+                md.push_str(&format!(" {} |", cell(&values, four)));
+                rows.push(column, case, m.particles, &Ensemble::of(&values));
             }
             md.push('\n');
         }
     }
     let [a, b] = &exp.study.compare;
     md.push_str(&format!(
-        "\n{a} − {b} against N, and whether its sign holds at every N:\n\n"
+        "\n{a} − {b} against N{}, and whether its sign holds at every N:\n\n",
+        if several {
+            " (mean of the paired differences ± its standard error where a member has several realisations, with the verdict on its 95 % interval)"
+        } else {
+            ""
+        }
     ));
     for (column, title) in &quantities {
         let mut line = format!("- {title}:");
         let mut signs = Vec::new();
         for m in &members {
-            let d = match (value(&m.frame, a, column)?, value(&m.frame, b, column)?) {
-                (Some(x), Some(y)) => Some(x - y),
-                _ => None,
-            };
-            match d {
-                Some(d) => {
-                    line.push_str(&format!(" {d:+.4} (N = {}),", m.particles));
-                    signs.push(d.signum());
-                }
-                None => line.push_str(&format!(" — (N = {}),", m.particles)),
+            let d = paired(&m.values(a, column)?, &m.values(b, column)?);
+            if d.n == 0 {
+                line.push_str(&format!(" — (N = {}),", m.particles));
+                continue;
+            }
+            signs.push(d.mean.signum());
+            if d.n == 1 {
+                line.push_str(&format!(" {:+.4} (N = {}),", d.mean, m.particles));
+            } else {
+                line.push_str(&format!(
+                    " {:+.4} ± {:.4} (N = {}, {}),",
+                    d.mean,
+                    d.standard_error,
+                    m.particles,
+                    Verdict::of(&d).phrase()
+                ));
             }
         }
         line.pop();
@@ -249,16 +333,50 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
         };
         md.push_str(&format!("{line}: {verdict}\n"));
     }
-    md.push_str("\nOne realisation at each N: a difference that keeps its sign is a finding only where it is larger than the scatter between realisations, which this study does not measure.\n");
+    md.push_str(if several {
+        "\nA difference that keeps its sign is a finding only where it is larger than the scatter between realisations; members with one realisation have none measured (the scatter at the N that has several is the best estimate for the others).\n"
+    } else {
+        "\nOne realisation at each N: a difference that keeps its sign is a finding only where it is larger than the scatter between realisations, which this study does not measure.\n"
+    });
     let out = opts.output_dir(root, &exp.experiment.name);
     crate::validate::writable_dir(&out)?;
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
-    let mut frame = DataFrame::new_infer_height(vec![
-        Column::new("quantity".into(), q_col),
-        Column::new("case".into(), case_col),
-        Column::new("particles".into(), n_col),
-        Column::new("value".into(), v_col),
-    ])?;
+    let mut frame = rows.frame()?;
     crate::report::write_frame(&mut frame, &out, &exp.experiment.name)?;
     Ok(md)
+}
+
+/// The study's table: one row per (quantity, case, member), the mean over the member's
+/// realisations with its standard error (null for one realisation) and their number.
+#[derive(Default)]
+struct Rows {
+    quantity: Vec<String>,
+    case: Vec<String>,
+    particles: Vec<u64>,
+    value: Vec<Option<f64>>,
+    standard_error: Vec<Option<f64>>,
+    realisations: Vec<u64>,
+}
+
+impl Rows {
+    fn push(&mut self, quantity: &str, case: &str, particles: u64, e: &Ensemble) {
+        let finite = |v: f64| v.is_finite().then_some(v);
+        self.quantity.push(quantity.to_owned());
+        self.case.push(case.to_owned());
+        self.particles.push(particles);
+        self.value.push(finite(e.mean));
+        self.standard_error.push(finite(e.standard_error));
+        self.realisations.push(e.n as u64);
+    }
+
+    fn frame(self) -> anyhow::Result<DataFrame> {
+        Ok(DataFrame::new_infer_height(vec![
+            Column::new("quantity".into(), self.quantity),
+            Column::new("case".into(), self.case),
+            Column::new("particles".into(), self.particles),
+            Column::new("value".into(), self.value),
+            Column::new("standard_error".into(), self.standard_error),
+            Column::new("realisations".into(), self.realisations),
+        ])?)
+    }
 }

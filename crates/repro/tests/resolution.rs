@@ -97,3 +97,88 @@ fn the_study_tabulates_the_members_and_follows_the_sign_of_b_minus_nk() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// A member with three realisations a case, as `repro --seeds 3` writes it (`LABEL #k`
+/// rows with `file_case` and `realisation`).
+fn member_with_realisations(
+    dir: &Path,
+    name: &str,
+    particles: u64,
+    gap_b: [f64; 3],
+    gap_nk: [f64; 3],
+) {
+    let d = dir.join(name);
+    std::fs::create_dir_all(&d).unwrap();
+    std::fs::write(d.join("run.toml"), "scale = \"paper\"\n").unwrap();
+    let gap: Vec<f64> = gap_b.iter().chain(&gap_nk).copied().collect();
+    let mut frame = df!(
+        "case" => ["B #1", "B #2", "B #3", "NK #1", "NK #2", "NK #3"],
+        "file_case" => ["B", "B", "B", "NK", "NK", "NK"],
+        "realisation" => [1u64, 2, 3, 1, 2, 3],
+        "gap_depth" => gap,
+        "gap_width_au" => [3.5; 6],
+        "mean_multiplier_away" => [0.27, 0.27, 0.27, 0.06, 0.06, 0.06],
+        "mean_multiplier_wake" => [0.30; 6],
+        "particles" => [particles; 6],
+        "updates_per_particle_year" => [30.0; 6],
+        "wake_contrast_9au" => [3.0, 3.1, 3.2, 3.2, 3.0, 3.1],
+    )
+    .unwrap();
+    ParquetWriter::new(std::fs::File::create(d.join(format!("{name}.parquet"))).unwrap())
+        .finish(&mut frame)
+        .unwrap();
+}
+
+#[test]
+fn a_member_with_several_realisations_enters_as_its_mean_and_paired_scatter() {
+    let dir = std::env::temp_dir().join(format!(
+        "sph-av-test-resolution-seeds-{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&dir);
+    // Gap depth: B 0.49, 0.50, 0.51 (mean 0.50, sd 0.01, s.e. 0.01/√3 = 0.0058); NK 0.52,
+    // 0.53, 0.54: the paired differences are −0.03 each, no scatter, so the 95 % interval
+    // excludes 0 and B − NK > 0 is "reversed".
+    member_with_realisations(&dir, "s1", 1000, [0.49, 0.50, 0.51], [0.52, 0.53, 0.54]);
+    member(&dir, "n2", 2000, 0.49, 0.50, "paper");
+    let opts = RunOptions {
+        scale: Scale::Paper,
+        out: Some(dir.join("out")),
+        progress: false,
+        ..Default::default()
+    };
+    let md = repro::resolution::repro(&study(&dir, &["s1", "n2"]), &root(), &opts).unwrap();
+    assert!(
+        md.contains("| quantity | case | N = 1000 (s1, 3 realisations) | N = 2000 (n2) |"),
+        "{md}"
+    );
+    // s.e. of (0.49, 0.50, 0.51): sd 0.01, over √3 = 0.0058.
+    assert!(
+        md.contains("| gap depth Σ/Σ₀ at R_p | B | 0.5000 ± 0.0058 | 0.4900 |"),
+        "{md}"
+    );
+    assert!(
+        md.contains("- gap depth Σ/Σ₀ at R_p: -0.0300 ± 0.0000 (N = 1000, reversed), -0.0100 (N = 2000): keeps its sign"),
+        "{md}"
+    );
+    // Wake: B − NK paired −0.2, +0.1, +0.1: mean 0, within the scatter at N = 1000, and
+    // −0.2 at N = 2000 (exact zero has no sign: the verdict is "changes sign").
+    assert!(md.contains("(N = 1000, within the scatter)"), "{md}");
+    // The table keeps the mean, its standard error and the number of realisations.
+    let frame = ParquetReader::new(std::fs::File::open(dir.join("out/study.parquet")).unwrap())
+        .finish()
+        .unwrap();
+    let realisations: Vec<u64> = frame
+        .column("realisations")
+        .unwrap()
+        .u64()
+        .unwrap()
+        .into_no_null_iter()
+        .collect();
+    assert!(realisations.iter().all(|&n| n == 3 || n == 1));
+    assert_eq!(
+        realisations.iter().filter(|&&n| n == 3).count(),
+        realisations.len() / 2
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
