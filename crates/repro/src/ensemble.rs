@@ -131,11 +131,20 @@ pub fn range(values: &[f64], format: impl Fn(f64) -> String) -> String {
 /// The paired differences `higher − lower` of `measure` between two groups, over the
 /// realisation indices both have.
 pub fn paired<T: Realised>(higher: &[&T], lower: &[&T], measure: &dyn Fn(&T) -> f64) -> Ensemble {
+    let keyed = |g: &[&T]| -> Vec<(usize, f64)> {
+        g.iter().map(|r| (r.realisation(), measure(r))).collect()
+    };
+    paired_values(&keyed(higher), &keyed(lower))
+}
+
+/// The paired differences `higher − lower` of values keyed by realisation index, over the
+/// indices both have (in `higher`'s order).
+pub fn paired_values(higher: &[(usize, f64)], lower: &[(usize, f64)]) -> Ensemble {
     let (mut a, mut b) = (Vec::new(), Vec::new());
-    for h in higher {
-        if let Some(l) = lower.iter().find(|l| l.realisation() == h.realisation()) {
-            a.push(measure(h));
-            b.push(measure(l));
+    for &(k, h) in higher {
+        if let Some(&(_, l)) = lower.iter().find(|(j, _)| *j == k) {
+            a.push(h);
+            b.push(l);
         }
     }
     Ensemble::paired_difference(&a, &b)

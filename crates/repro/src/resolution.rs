@@ -11,7 +11,7 @@
 //! paper's orderings, [`crate::ensemble`]).
 
 use crate::config::{ConfigError, Meta};
-use crate::ensemble::cell;
+use crate::ensemble::{cell, paired_values};
 use crate::runner::RunOptions;
 use crate::validate::{Checker, Validate};
 use anyhow::Context;
@@ -103,62 +103,68 @@ struct Member {
     name: String,
     particles: u64,
     frame: DataFrame,
+    /// The file's case of each row: `file_case` where the table has it, else `case`.
+    file_cases: Vec<String>,
+    /// The realisation (1-based) of each row; 1 throughout for a table without the column.
+    realisations: Vec<usize>,
 }
 
 impl Member {
-    /// The file's case of each row: `file_case` where the table has it, else `case`.
-    fn file_cases(&self) -> anyhow::Result<Vec<String>> {
-        let column = if self.frame.column("file_case").is_ok() {
+    fn new(name: &str, frame: DataFrame) -> anyhow::Result<Self> {
+        let label_column = if frame.column("file_case").is_ok() {
             "file_case"
         } else {
             "case"
         };
-        Ok(self
-            .frame
-            .column(column)?
+        let file_cases = frame
+            .column(label_column)?
             .str()?
             .iter()
             .map(|l| l.unwrap_or_default().to_owned())
-            .collect())
-    }
-
-    /// The realisation (1-based) of each row; 1 throughout for a table without the column.
-    fn realisations(&self) -> anyhow::Result<Vec<u64>> {
-        match self.frame.column("realisation") {
-            Ok(c) => Ok(c
+            .collect();
+        let realisations = match frame.column("realisation") {
+            Ok(c) => c
                 .cast(&DataType::UInt64)?
                 .u64()?
                 .iter()
-                .map(|r| r.unwrap_or(1))
-                .collect()),
-            Err(_) => Ok(vec![1; self.frame.height()]),
-        }
+                .map(|r| r.unwrap_or(1) as usize)
+                .collect(),
+            Err(_) => vec![1; frame.height()],
+        };
+        let particles = frame.column("particles")?.u64()?.get(0).unwrap_or(0);
+        Ok(Self {
+            name: name.to_owned(),
+            particles,
+            frame,
+            file_cases,
+            realisations,
+        })
     }
 
     /// `column` of `case`'s rows: (realisation, value), in order of realisation.
-    fn values(&self, case: &str, column: &str) -> anyhow::Result<Vec<(u64, f64)>> {
+    fn values(&self, case: &str, column: &str) -> anyhow::Result<Vec<(usize, f64)>> {
         let c = self.frame.column(column)?.cast(&DataType::Float64)?;
         let c = c.f64()?;
-        let mut out: Vec<(u64, f64)> = self
-            .file_cases()?
+        let mut out: Vec<(usize, f64)> = self
+            .file_cases
             .iter()
-            .zip(self.realisations()?)
+            .zip(&self.realisations)
             .enumerate()
             .filter(|(_, (l, _))| l.as_str() == case)
-            .filter_map(|(row, (_, k))| c.get(row).map(|v| (k, v)))
+            .filter_map(|(row, (_, &k))| c.get(row).map(|v| (k, v)))
             .collect();
         out.sort_by_key(|&(k, _)| k);
         Ok(out)
     }
 
     /// The most realisations any case of this member has.
-    fn realisation_count(&self) -> anyhow::Result<usize> {
-        let cases = self.file_cases()?;
-        Ok(cases
+    fn realisation_count(&self) -> usize {
+        let cases = &self.file_cases;
+        cases
             .iter()
             .map(|c| cases.iter().filter(|d| *d == c).count())
             .max()
-            .unwrap_or(0))
+            .unwrap_or(0)
     }
 }
 
@@ -192,24 +198,7 @@ fn read_member(dir: &Path, name: &str, scale: crate::Scale) -> anyhow::Result<Me
     if frame.column("particles").is_err() {
         anyhow::bail!(missing("its table has no `particles` column"));
     }
-    let particles = frame.column("particles")?.u64()?.get(0).unwrap_or(0);
-    Ok(Member {
-        name: name.to_owned(),
-        particles,
-        frame,
-    })
-}
-
-/// The paired differences a − b over the realisations both cases have.
-fn paired(a: &[(u64, f64)], b: &[(u64, f64)]) -> Ensemble {
-    let (mut x, mut y) = (Vec::new(), Vec::new());
-    for &(k, v) in a {
-        if let Some(&(_, w)) = b.iter().find(|(j, _)| *j == k) {
-            x.push(v);
-            y.push(w);
-        }
-    }
-    Ensemble::paired_difference(&x, &y)
+    Member::new(name, frame)
 }
 
 /// The wake-contrast columns of a member's table (`wake_contrast_<R>au`).
@@ -242,9 +231,9 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
         .collect::<anyhow::Result<_>>()?;
     let mut cases: Vec<String> = Vec::new();
     for m in &members {
-        for l in m.file_cases()? {
-            if !cases.contains(&l) {
-                cases.push(l);
+        for l in &m.file_cases {
+            if !cases.contains(l) {
+                cases.push(l.clone());
             }
         }
     }
@@ -253,10 +242,7 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
         .map(|(c, n)| (c.to_string(), n.to_string()))
         .collect();
     quantities.splice(2..2, wake_columns(&members[0].frame));
-    let counts: Vec<usize> = members
-        .iter()
-        .map(Member::realisation_count)
-        .collect::<anyhow::Result<_>>()?;
+    let counts: Vec<usize> = members.iter().map(Member::realisation_count).collect();
     let several = counts.iter().any(|&n| n > 1);
 
     // One row per (quantity, case), one column per member.
@@ -305,7 +291,7 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
         let mut line = format!("- {title}:");
         let mut signs = Vec::new();
         for m in &members {
-            let d = paired(&m.values(a, column)?, &m.values(b, column)?);
+            let d = paired_values(&m.values(a, column)?, &m.values(b, column)?);
             if d.n == 0 {
                 line.push_str(&format!(" — (N = {}),", m.particles));
                 continue;

@@ -161,8 +161,8 @@ fn a_member_with_several_realisations_enters_as_its_mean_and_paired_scatter() {
         md.contains("- gap depth Σ/Σ₀ at R_p: -0.0300 ± 0.0000 (N = 1000, reversed), -0.0100 (N = 2000): keeps its sign"),
         "{md}"
     );
-    // Wake: B − NK paired −0.2, +0.1, +0.1: mean 0, within the scatter at N = 1000, and
-    // −0.2 at N = 2000 (exact zero has no sign: the verdict is "changes sign").
+    // Wake: B − NK paired −0.2, +0.1, +0.1: mean 0 up to round-off, within the scatter at
+    // N = 1000.
     assert!(md.contains("(N = 1000, within the scatter)"), "{md}");
     // The table keeps the mean, its standard error and the number of realisations.
     let frame = ParquetReader::new(std::fs::File::open(dir.join("out/study.parquet")).unwrap())
