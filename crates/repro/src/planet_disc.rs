@@ -938,13 +938,19 @@ pub fn markdown(
             r.accreted_star,
             r.accreted_particles,
             r.resumed_from_years
-                .map(|t| format!(" (resumed at {t} yr)"))
+                .map(|t| format!(" (resumed at {} yr)", resume_years(t)))
                 .unwrap_or_default()
         ));
     }
     s.push_str(&ensemble_markdown(exp, results, nums));
     s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: from the inner edge of the trough inside the orbit to the outer edge of the trough outside it (troughs: runs of bins with Σ/Σ₀ < 1/2 that begin within 2 R_H of the orbit; the co-orbital bins between them count as gap whatever their Σ). Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake). Engine time: the seconds the engine spent stepping the case since t = 0, summed over the runs that resumed it (a part resumed from a checkpoint that kept no timings is left out, and updates/s is over the timed updates); mean active fraction: of the blocks this process ran.\n");
     s
+}
+
+/// A checkpoint's time for a reader: the time is a sum of steps, so a checkpoint
+/// written at 212 yr holds 211.99999999999997; rounded to a microyear it prints as 212.
+fn resume_years(t: f64) -> f64 {
+    (t * 1e6).round() / 1e6
 }
 
 /// A case's result with its numbers, as a member of an ensemble.
@@ -1288,7 +1294,16 @@ pub fn repro(
 
 #[cfg(test)]
 mod tests {
-    use super::gap_width;
+    use super::{gap_width, resume_years};
+
+    #[test]
+    fn a_resume_time_prints_as_the_checkpoint_time() {
+        // Forty steps of 5.3 yr sum to 212.00000000000014, not 212.
+        let t = (0..40).fold(0.0, |t, _| t + 5.3);
+        assert_ne!(t, 212.0);
+        assert_eq!(format!("{}", resume_years(t)), "212");
+        assert_eq!(format!("{}", resume_years(152.5)), "152.5");
+    }
 
     /// Unit bins on [0, 20], the orbit in bin 10 (a = 10.5), co-orbital zone ±1.5 au.
     fn width(low: &[(usize, f64)]) -> f64 {
