@@ -296,7 +296,9 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
                 line.push_str(&format!(" — (N = {}),", m.particles));
                 continue;
             }
-            signs.push(d.mean.signum());
+            // f64::signum gives +1 for 0: a difference of exactly 0 (gap widths are whole
+            // radial bins) is neither sign.
+            signs.push(if d.mean == 0.0 { 0.0 } else { d.mean.signum() });
             if d.n == 1 {
                 line.push_str(&format!(" {:+.4} (N = {}),", d.mean, m.particles));
             } else {
@@ -314,6 +316,8 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
             "not every N has both cases"
         } else if signs.iter().all(|&s| s == signs[0] && s != 0.0) {
             "keeps its sign"
+        } else if signs.contains(&0.0) {
+            "is zero at some N"
         } else {
             "changes sign"
         };

@@ -80,6 +80,13 @@ fn the_study_tabulates_the_members_and_follows_the_sign_of_b_minus_nk() {
     member(&dir, "n8", 8000, 0.49, 0.48, "paper");
     let md = repro::resolution::repro(&study(&dir, &["n1", "n2", "n8"]), &root(), &opts).unwrap();
     assert!(md.contains("(N = 8000): changes sign"), "{md}");
+    // A member where the two cases are equal: zero is neither sign.
+    member(&dir, "n0", 16000, 0.49, 0.49, "paper");
+    let md = repro::resolution::repro(&study(&dir, &["n1", "n0"]), &root(), &opts).unwrap();
+    assert!(
+        md.contains("-0.0200 (N = 1000), +0.0000 (N = 16000): is zero at some N"),
+        "{md}"
+    );
     assert!(dir.join("out/study.csv").exists() && dir.join("out/study.parquet").exists());
 
     // A member run at another scale, or not run at all, is refused by name.
