@@ -316,7 +316,7 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
             "not every N has both cases"
         } else if signs.iter().all(|&s| s == signs[0] && s != 0.0) {
             "keeps its sign"
-        } else if signs.contains(&0.0) {
+        } else if !(signs.contains(&1.0) && signs.contains(&-1.0)) {
             "is zero at some N"
         } else {
             "changes sign"

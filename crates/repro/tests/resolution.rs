@@ -87,6 +87,9 @@ fn the_study_tabulates_the_members_and_follows_the_sign_of_b_minus_nk() {
         md.contains("-0.0200 (N = 1000), +0.0000 (N = 16000): is zero at some N"),
         "{md}"
     );
+    // Zero at one N does not hide a change of sign at another.
+    let md = repro::resolution::repro(&study(&dir, &["n1", "n0", "n8"]), &root(), &opts).unwrap();
+    assert!(md.contains("(N = 8000): changes sign"), "{md}");
     assert!(dir.join("out/study.csv").exists() && dir.join("out/study.parquet").exists());
 
     // A member run at another scale, or not run at all, is refused by name.
