@@ -4,11 +4,14 @@
 //! scale and seed, bit for bit but for wall times.
 //!
 //! A part is accepted only if its `run.toml` records the same experiment file text, scale
-//! and seed, and the same build (commit) as the merging binary. How a part is taken in
-//! depends on the kind: ring kinds read each finished case's full result back into the run
-//! cache (`cases/<label>.toml`, written by every ring run), so the merging process runs none
-//! of them again; the planet disc takes each case's final checkpoint and tabulates from it
-//! (`--resume`); the kinds without cases take the part's files as they are.
+//! and seed, and (but for the planet disc) the same build (commit) as the merging binary.
+//! How a part is taken in depends on the kind: ring kinds read each finished case's full
+//! result back into the run cache (`cases/<label>.toml`, written by every ring run), so the
+//! merging process runs none of them again; the planet disc takes each case's final
+//! checkpoint and tabulates from it (`--resume`), or, without one, its record
+//! (`records/<label>.toml`); both are keyed by the engine's arithmetic, so a part of another
+//! build is taken if that arithmetic is the same; the kinds without cases take the part's
+//! files as they are.
 
 use anyhow::{Context, bail};
 use std::path::Path;
@@ -24,6 +27,30 @@ pub fn scale_name(scale: crate::Scale) -> &'static str {
 /// Checks that `dir` holds a part of this experiment (`file`'s text at `scale` with `seed`)
 /// made by this build.
 pub fn check_part(dir: &Path, file: &Path, scale: crate::Scale, seed: u64) -> anyhow::Result<()> {
+    let record = check_part_of(dir, file, scale, seed)?;
+    let commit = crate::runner::git_commit();
+    let made_by = record
+        .get("git_commit")
+        .and_then(|v| v.as_str())
+        .unwrap_or("");
+    if made_by != commit {
+        bail!(
+            "--merge {}: made by build {made_by}, this is {commit}: rerun the part with this build",
+            dir.display(),
+        );
+    }
+    Ok(())
+}
+
+/// Checks that `dir` holds a part of this experiment (`file`'s text at `scale` with `seed`),
+/// by whichever build, and returns its `run.toml`: for a kind whose parts carry their own
+/// key of the engine's arithmetic (the planet disc's checkpoints and records).
+pub fn check_part_of(
+    dir: &Path,
+    file: &Path,
+    scale: crate::Scale,
+    seed: u64,
+) -> anyhow::Result<toml::Table> {
     let path = dir.join("run.toml");
     let text = std::fs::read_to_string(&path).with_context(|| {
         format!(
@@ -57,15 +84,7 @@ pub fn check_part(dir: &Path, file: &Path, scale: crate::Scale, seed: u64) -> an
             dir.display()
         );
     }
-    let commit = crate::runner::git_commit();
-    if get_str("git_commit") != commit {
-        bail!(
-            "--merge {}: made by build {}, this is {commit}: rerun the part with this build",
-            dir.display(),
-            get_str("git_commit")
-        );
-    }
-    Ok(())
+    Ok(record)
 }
 
 /// Copies every file under `from` into `to`, keeping the tree (for the planet disc's

@@ -279,10 +279,9 @@ fn a_random_ring_has_no_prograde_excess_under_either_h() {
 /// The planet disc as an ensemble (a 3000-particle, 6-yr disc): realisation 1 is the file's
 /// run, each realisation has its checkpoint and resumes from it, and the markdown judges the
 /// paper's B-versus-NK claim on the paired wake contrasts.
-#[test]
-fn planet_disc_realisations_checkpoint_resume_and_pair() {
-    let dir = scratch("planet");
-    std::fs::create_dir_all(&dir).unwrap();
+/// fig5.toml at 3000 particles for 6 yr, written into `dir` as `name`.
+fn tiny_planet_file(dir: &Path, name: &str, temperature: &str) -> PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
     let text = std::fs::read_to_string(root().join("experiments/fig5.toml"))
         .unwrap()
         .replace("particles = 500000", "particles = 3000")
@@ -294,9 +293,20 @@ fn planet_disc_realisations_checkpoint_resume_and_pair() {
         .replace(
             "snapshot_interval_years = 47.0",
             "snapshot_interval_years = 3.0",
+        )
+        .replace(
+            "temperature = 10.0 ",
+            &format!("temperature = {temperature} "),
         );
-    let file = dir.join("tiny.toml");
+    let file = dir.join(name);
     std::fs::write(&file, text).unwrap();
+    file
+}
+
+#[test]
+fn planet_disc_realisations_checkpoint_resume_and_pair() {
+    let dir = scratch("planet");
+    let file = tiny_planet_file(&dir, "tiny.toml", "10.0");
     let run = |out: &str, seeds: Option<usize>, cases: &[&str], resume: bool| {
         let mut o = opts(&dir.join(out), seeds, cases, &[]);
         o.scale = Scale::Paper;
@@ -339,5 +349,111 @@ fn planet_disc_realisations_checkpoint_resume_and_pair() {
     let (_, single) = run("single", None, &["B"], false);
     assert_eq!(single[0].label, "B");
     assert_eq!(single[0].final_position, results[0].final_position);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A finished realisation whose particles are gone comes back from its record, bit for bit,
+/// whichever build made it; a record of other parameters or other engine arithmetic is
+/// refused, and the first realisation of a case, whose Σ map needs particles, cannot come
+/// from one.
+#[test]
+fn a_planet_disc_realisation_comes_back_from_its_record() {
+    let dir = scratch("planet-records");
+    let file = tiny_planet_file(&dir, "tiny.toml", "10.0");
+    let run = |file: &Path, out: &str, cases: &[&str], resume: bool, merge: &[PathBuf]| {
+        let mut o = opts(&dir.join(out), Some(3), cases, merge);
+        o.scale = Scale::Paper;
+        o.resume = resume;
+        repro::planet_disc::repro(file, &root(), &o)
+    };
+    // A part that ran B #3, whose seed is above i64::MAX (the record keeps it exactly).
+    let (_, ran) = run(&file, "part", &["B #3"], false, &[]).unwrap();
+    assert!(ran[0].seed > i64::MAX as u64);
+    let part = dir.join("part");
+    let record = repro::planet_disc::record::path(&part, "B #3");
+    assert!(record.exists(), "{}", record.display());
+    // Its particles are gone, and its run.toml names another build.
+    std::fs::remove_dir_all(part.join("checkpoints")).unwrap();
+    std::fs::remove_dir_all(part.join("snapshots")).unwrap();
+    let run_toml = std::fs::read_to_string(part.join("run.toml")).unwrap();
+    let commit = format!("git_commit = \"{}\"", repro::runner::git_commit());
+    assert!(run_toml.contains(&commit), "{run_toml}");
+    std::fs::write(
+        part.join("run.toml"),
+        run_toml.replace(&commit, "git_commit = \"another build\""),
+    )
+    .unwrap();
+    // Merged beside B #1, run here: B #3 is tabulated from its record.
+    let (md, merged) = run(
+        &file,
+        "whole",
+        &["B #1", "B #3"],
+        false,
+        std::slice::from_ref(&part),
+    )
+    .unwrap();
+    assert_eq!(merged[1].label, "B #3");
+    assert!(merged[1].final_position.is_empty());
+    assert_eq!(merged[1].numbers, ran[0].numbers);
+    assert_eq!(merged[1].profile_end, ran[0].profile_end);
+    assert_eq!(merged[1].seed, ran[0].seed);
+    assert_eq!(
+        merged[1].total_particle_updates,
+        ran[0].total_particle_updates
+    );
+    assert_eq!(
+        merged[1].wall_seconds.to_bits(),
+        ran[0].wall_seconds.to_bits()
+    );
+    assert!(md.contains("## Over 2 realisations"), "{md}");
+    let frame = parquet(&dir.join("whole/fig5.parquet"));
+    let gap: Vec<f64> = frame
+        .column("gap_depth")
+        .unwrap()
+        .f64()
+        .unwrap()
+        .clone()
+        .into_no_null_iter()
+        .collect();
+    assert_eq!(gap[1].to_bits(), ran[0].numbers.gap_depth.to_bits());
+    // The first realisation of a case needs its particles for the Σ map.
+    let err = run(
+        &file,
+        "alone",
+        &["B #3"],
+        false,
+        std::slice::from_ref(&part),
+    )
+    .unwrap_err();
+    assert!(format!("{err:#}").contains("keeps no particles"), "{err:#}");
+    // A record of other parameters is refused, naming the file.
+    let warmer = tiny_planet_file(&dir, "warmer.toml", "20.0");
+    let other = dir.join("other");
+    let copy = repro::planet_disc::record::path(&other, "B #3");
+    std::fs::create_dir_all(copy.parent().unwrap()).unwrap();
+    std::fs::copy(&record, &copy).unwrap();
+    let err = run(&warmer, "other", &["B #3"], true, &[]).unwrap_err();
+    let msg = format!("{err:#}");
+    assert!(
+        msg.contains("recorded under other parameters") && msg.contains("B_.3.toml"),
+        "{msg}"
+    );
+    // So is one of other engine arithmetic.
+    let text = std::fs::read_to_string(&record).unwrap();
+    let engine = text
+        .lines()
+        .find(|l| l.starts_with("engine = "))
+        .expect("an engine digest")
+        .to_owned();
+    std::fs::write(
+        &record,
+        text.replace(&engine, "engine = \"0000000000000000\""),
+    )
+    .unwrap();
+    let err = run(&file, "part", &["B #3"], true, &[]).unwrap_err();
+    assert!(
+        format!("{err:#}").contains("engine of other arithmetic"),
+        "{err:#}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -154,7 +154,7 @@ fn fig5_at_ci_scale() {
                 .iter()
                 .all(|f| f.is_finite() && *f >= 0.0)
         );
-        let n = repro::planet_disc::numbers(&exp, r);
+        let n = &r.numbers;
         snap.push_str(&format!(
             "{},{},{},{},{},{},{}\n",
             r.label,

@@ -111,6 +111,28 @@ fn ring_cases_run_apart_and_merged_equal_one_run() {
         format!("{err:#}").contains("run at scale `ci`, this run is at `paper`"),
         "{err:#}"
     );
+    // A ring part of another build is refused (its cases carry no key of the arithmetic).
+    let run_toml = std::fs::read_to_string(p0.join("run.toml")).unwrap();
+    let commit = format!("git_commit = \"{}\"", repro::runner::git_commit());
+    assert!(run_toml.contains(&commit), "{run_toml}");
+    let built_elsewhere = dir.join("elsewhere");
+    std::fs::create_dir_all(&built_elsewhere).unwrap();
+    std::fs::write(
+        built_elsewhere.join("run.toml"),
+        run_toml.replace(&commit, "git_commit = \"another build\""),
+    )
+    .unwrap();
+    let err = repro::ring_spreading::repro_ring(
+        &file,
+        &root(),
+        &opts(&dir.join("x"), Some(&labels), &[built_elsewhere]),
+    )
+    .err()
+    .unwrap();
+    assert!(
+        format!("{err:#}").contains("made by build another build"),
+        "{err:#}"
+    );
     let other_file = root().join("experiments/table3.toml");
     let err = repro::alignments::repro(&other_file, &root(), &opts(&dir.join("x"), None, &[p0]))
         .err()

@@ -6,6 +6,8 @@
 //! and can be resumed bit-identically (`--resume`); Ctrl-C stops at the next block with a
 //! checkpoint written. Particle snapshots go to Parquet (not committed). At the end: Σ maps,
 //! Σ(R) profiles and the numbers of the gap, the wakes, the AV multiplier and accretion.
+//! Each finished case also leaves its [`record`], the result without the particles, from
+//! which a later run takes the case when its checkpoint is gone.
 
 use crate::config::{ConfigError, DiscSetup, Meta, Numerics, Scale, validate_gas};
 use crate::runner::{self, Progress, RunOptions};
@@ -22,6 +24,8 @@ use sph_core::gravity::{Motion, PointMass};
 use sph_core::{Particles, Simulation, SimulationConfig, Vector, units};
 use std::path::Path;
 use switches::SwitchConfig;
+
+pub mod record;
 
 /// `[planet]`.
 #[derive(Clone, Serialize, Deserialize)]
@@ -288,8 +292,9 @@ impl crate::validate::Validate for PlanetExperiment {
     }
 }
 
-/// What one case measured.
-#[derive(Debug, Clone)]
+/// What one case measured. Its record ([`record`]) keeps everything but the particles,
+/// which are empty in a result read back from one.
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct PlanetCaseResult {
     pub label: String,
     /// The file's case this is a realisation of, which realisation (0-based), and the seed
@@ -300,12 +305,20 @@ pub struct PlanetCaseResult {
     pub alpha: f64,
     pub switch: String,
     pub ours: bool,
+    #[serde(skip)]
     pub final_position: Vec<Vector<2>>,
+    #[serde(skip)]
     pub final_velocity: Vec<Vector<2>>,
+    #[serde(skip)]
     pub final_smoothing_length: Vec<f64>,
+    #[serde(skip)]
     pub final_mass: Vec<f64>,
+    #[serde(skip)]
     pub final_multiplier: Vec<f64>,
+    #[serde(with = "record::xy")]
     pub planet_position: Vector<2>,
+    /// Gap, wakes and AV multiplier at the end ([`numbers`]).
+    pub numbers: PlanetNumbers,
     pub profile_start: Profile,
     pub profile_end: Profile,
     pub accreted_planet: f64,
@@ -405,6 +418,13 @@ pub fn run_realisation(
         parameters: &fingerprint,
         code: engine_digest::<2>(cfg.kernel, case.switch.build::<2>(case.alpha)?)?,
     };
+    // A finished case whose particles are gone (a part run elsewhere, or another day) is
+    // taken from its record.
+    let record_path = record::path(out, &case.label);
+    if resume && !ckpt.exists() && record_path.exists() {
+        bar.finish();
+        return record::read(&record_path, &key);
+    }
     let masses = exp.point_masses();
     let (mut sim, resumed_from_years) = if resume && ckpt.exists() {
         let sim = Simulation::resume(&ckpt, &key, masses, cfg, switch)?;
@@ -464,7 +484,8 @@ pub fn run_realisation(
     let planet_position = sim.point_mass_positions()[1];
     let p = &sim.particles;
     let acc = sim.accreted();
-    Ok(PlanetCaseResult {
+    let profile_end = profile_of(&p.position, &p.mass);
+    let result = PlanetCaseResult {
         label: case.label.clone(),
         case_label: file_case.label.clone(),
         realisation,
@@ -472,8 +493,9 @@ pub fn run_realisation(
         alpha: case.alpha,
         switch: case.switch.label().to_owned(),
         ours: case.ours,
+        numbers: numbers(exp, &profile_start, &profile_end, p, planet_position),
         profile_start,
-        profile_end: profile_of(&p.position, &p.mass),
+        profile_end,
         final_position: p.position.clone(),
         final_velocity: p.velocity.clone(),
         final_smoothing_length: p.smoothing_length.clone(),
@@ -493,11 +515,13 @@ pub fn run_realisation(
         phase_seconds: sim.stats().phase_seconds.as_array(),
         timed_updates: sim.stats().particle_updates - sim.stats().untimed_updates,
         step_criteria: sim.stats().step_criteria,
-    })
+    };
+    record::write(&record_path, &key, &result)?;
+    Ok(result)
 }
 
 /// The numbers of one case (see the module documentation).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct PlanetNumbers {
     /// Σ(R_p)/Σ₀(R_p), azimuthally averaged in the bin holding the planet's radius.
     pub gap_depth: f64,
@@ -597,29 +621,30 @@ fn gap_width(edges: &[f64], ratio: &[f64], a: f64, co_orbital: f64) -> f64 {
 /// within 2 R_H of the planet (see `sigma_without`). "Away": particles more than 3 au from
 /// the planet and more than 2 au from its orbit in radius; "wake": particles within 3 au
 /// of the planet but outside 2 R_H.
-pub fn numbers(exp: &PlanetExperiment, r: &PlanetCaseResult) -> PlanetNumbers {
+/// `start` and `end` are Σ(R) at t = 0 and now, `p` the particles now and `planet` the
+/// planet's position.
+pub fn numbers(
+    exp: &PlanetExperiment,
+    start: &Profile,
+    end: &Profile,
+    p: &Particles<2>,
+    planet: Vector<2>,
+) -> PlanetNumbers {
     let (_, hill) = exp.planet_mass_and_hill_radius();
     let a = exp.planet.orbit_radius;
-    let sigma_disc = sigma_without(
-        &r.profile_end.edges,
-        &r.final_position,
-        &r.final_mass,
-        &r.planet_position,
-        2.0 * hill,
-    );
+    let sigma_disc = sigma_without(&end.edges, &p.position, &p.mass, &planet, 2.0 * hill);
     let ratio: Vec<f64> = sigma_disc
         .iter()
-        .zip(&r.profile_start.sigma)
+        .zip(&start.sigma)
         .map(|(&s, &s0)| if s0 > 0.0 { s / s0 } else { f64::NAN })
         .collect();
-    let k_p = r
-        .profile_end
+    let k_p = end
         .edges
         .windows(2)
         .position(|w| w[0] <= a && a < w[1])
         .unwrap_or(0);
     let gap_depth = ratio[k_p];
-    let gap_width = gap_width(&r.profile_end.edges, &ratio, a, 2.0 * hill);
+    let gap_width = gap_width(&end.edges, &ratio, a, 2.0 * hill);
     let phi_samples = 720;
     let wake_contrast = exp
         .output
@@ -634,9 +659,9 @@ pub fn numbers(exp: &PlanetExperiment, r: &PlanetCaseResult) -> PlanetNumbers {
                 .collect();
             let s = interpolate_points(
                 exp.numerics.kernel,
-                &r.final_position,
-                &r.final_mass,
-                &r.final_smoothing_length,
+                &p.position,
+                &p.mass,
+                &p.smoothing_length,
                 &pts,
             );
             let mean = s.iter().sum::<f64>() / s.len() as f64;
@@ -644,8 +669,8 @@ pub fn numbers(exp: &PlanetExperiment, r: &PlanetCaseResult) -> PlanetNumbers {
         })
         .collect();
     let (mut away, mut n_away, mut wake, mut n_wake) = (0.0, 0usize, 0.0, 0usize);
-    for (x, &f) in r.final_position.iter().zip(&r.final_multiplier) {
-        let d = (x - r.planet_position).norm();
+    for (x, &f) in p.position.iter().zip(&p.av_multiplier) {
+        let d = (x - planet).norm();
         if d > 3.0 && (x.norm() - a).abs() > 2.0 {
             away += f;
             n_away += 1;
@@ -1083,11 +1108,13 @@ pub fn repro(
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
     let out = opts.output_dir(root, &exp.experiment.name);
     std::fs::create_dir_all(&out)?;
-    // Parts run elsewhere bring their cases' checkpoints (final ones for finished cases),
-    // from which the cases are tabulated, or continued, as with --resume.
+    // Parts run elsewhere bring their cases' checkpoints (final ones for finished cases) and
+    // records, from which the cases are tabulated, or continued, as with --resume. A part
+    // may come from another build: each checkpoint and record is keyed by the engine's
+    // arithmetic and refused if it differs.
     for dir in &opts.merge_from {
-        crate::merge::check_part(dir, file, opts.scale, seed)?;
-        for sub in ["checkpoints", "snapshots"] {
+        crate::merge::check_part_of(dir, file, opts.scale, seed)?;
+        for sub in ["checkpoints", "snapshots", record::FOLDER] {
             if dir.join(sub).exists() {
                 crate::merge::copy_tree(&dir.join(sub), &out.join(sub))?;
             }
@@ -1119,7 +1146,7 @@ pub fn repro(
         (r, rayon::current_num_threads())
     })?;
     let results = results?;
-    let nums: Vec<PlanetNumbers> = results.iter().map(|r| numbers(&exp, r)).collect();
+    let nums: Vec<PlanetNumbers> = results.iter().map(|r| r.numbers.clone()).collect();
     let e = exp.output.map_extent;
     let cells = exp.output.map_cells;
     // Maps and profiles of the first realisation run of each case.
@@ -1132,6 +1159,14 @@ pub fn repro(
         })
         .cloned()
         .collect();
+    if let Some(r) = first.iter().find(|r| r.final_position.is_empty()) {
+        anyhow::bail!(
+            "{}: `{}` comes from its record ({}), which keeps no particles, and its Σ map needs              them: the first realisation of each case must run here, resume from its              checkpoint, or come with its checkpoint from a --merge part",
+            file.display(),
+            r.label,
+            record::path(&out, &r.label).display()
+        );
+    }
     let maps: Vec<(String, Grid, Vector<2>)> = first
         .iter()
         .map(|r| {
