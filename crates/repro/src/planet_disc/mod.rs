@@ -399,7 +399,6 @@ pub fn run_realisation(
     std::fs::create_dir_all(&ckpt_dir)?;
     std::fs::create_dir_all(&snap_dir)?;
     let ckpt = ckpt_dir.join(format!("{}.ckpt", crate::validate::file_label(&case.label)));
-    let (pos, vel, mass) = crate::ic::power_law_disc(&exp.disc, seed);
     let profile_of = |x: &[Vector<2>], m: &[f64]| {
         let pad = 0.2 * (exp.disc.outer_radius - exp.disc.inner_radius);
         surface_density(
@@ -410,7 +409,6 @@ pub fn run_realisation(
             exp.output.profile_bins,
         )
     };
-    let profile_start = profile_of(&pos, &mass);
     let cfg = exp.engine_config(case);
     let switch = case.switch.build::<2>(case.alpha)?;
     // A checkpoint resumes only under the same parameters and the same engine arithmetic.
@@ -425,6 +423,8 @@ pub fn run_realisation(
         bar.finish();
         return record::read(&record_path, &key);
     }
+    let (pos, vel, mass) = crate::ic::power_law_disc(&exp.disc, seed);
+    let profile_start = profile_of(&pos, &mass);
     let masses = exp.point_masses();
     let (mut sim, resumed_from_years) = if resume && ckpt.exists() {
         let sim = Simulation::resume(&ckpt, &key, masses, cfg, switch)?;
@@ -891,12 +891,7 @@ where
 }
 
 /// The markdown table of the run.
-pub fn markdown(
-    exp: &PlanetExperiment,
-    results: &[PlanetCaseResult],
-    nums: &[PlanetNumbers],
-    scale: Scale,
-) -> String {
+pub fn markdown(exp: &PlanetExperiment, results: &[PlanetCaseResult], scale: Scale) -> String {
     let (m, hill) = exp.planet_mass_and_hill_radius();
     let mut s = format!(
         "# Figure 5: a {} M_J planet at {} au ({} particles, {} yr, scale `{}`)\n\n\
@@ -923,7 +918,8 @@ pub fn markdown(
         s.push_str("---|");
     }
     s.push_str("---|---|---|---|---|---|---|---|\n");
-    for (r, n) in results.iter().zip(nums) {
+    for r in results {
+        let n = &r.numbers;
         s.push_str(&format!(
             "| {}{} | {:.3} | {:.2} |",
             r.label,
@@ -967,7 +963,7 @@ pub fn markdown(
                 .unwrap_or_default()
         ));
     }
-    s.push_str(&ensemble_markdown(exp, results, nums));
+    s.push_str(&ensemble_markdown(exp, results));
     s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: from the inner edge of the trough inside the orbit to the outer edge of the trough outside it (troughs: runs of bins with Σ/Σ₀ < 1/2 that begin within 2 R_H of the orbit; the co-orbital bins between them count as gap whatever their Σ). Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake). Engine time: the seconds the engine spent stepping the case since t = 0, summed over the runs that resumed it (a part resumed from a checkpoint that kept no timings is left out, and updates/s is over the timed updates); mean active fraction: of the blocks this process ran.\n");
     s
 }
@@ -978,41 +974,25 @@ fn resume_years(t: f64) -> f64 {
     (t * 1e6).round() / 1e6
 }
 
-/// A case's result with its numbers, as a member of an ensemble.
-struct Member<'a> {
-    result: &'a PlanetCaseResult,
-    numbers: &'a PlanetNumbers,
-}
-
-impl crate::ensemble::Realised for Member<'_> {
+/// A case's result as a member of an ensemble.
+impl crate::ensemble::Realised for PlanetCaseResult {
     fn case_label(&self) -> &str {
-        &self.result.case_label
+        &self.case_label
     }
     fn realisation(&self) -> usize {
-        self.result.realisation
+        self.realisation
     }
     fn is_row(&self, row: &crate::paper::Row) -> bool {
-        !self.result.ours
-            && self.result.switch == row.switch
-            && (self.result.alpha - row.alpha).abs() < 1e-9
+        !self.ours && self.switch == row.switch && (self.alpha - row.alpha).abs() < 1e-9
     }
 }
 
 /// With several realisations: each case's numbers as mean ± standard error, and the paper's
 /// ordering of B and NK judged on the paired differences of the wake contrasts. Nothing for
 /// one realisation.
-fn ensemble_markdown<'a>(
-    exp: &PlanetExperiment,
-    results: &'a [PlanetCaseResult],
-    nums: &'a [PlanetNumbers],
-) -> String {
+fn ensemble_markdown(exp: &PlanetExperiment, results: &[PlanetCaseResult]) -> String {
     use crate::ensemble::{Measure, by_case, cell, orderings_markdown, values};
-    let members: Vec<Member<'a>> = results
-        .iter()
-        .zip(nums)
-        .map(|(result, numbers)| Member { result, numbers })
-        .collect();
-    let groups = by_case(&members);
+    let groups = by_case(results);
     let n = groups.iter().map(Vec::len).max().unwrap_or(1);
     if n < 2 {
         return String::new();
@@ -1032,22 +1012,32 @@ fn ensemble_markdown<'a>(
     for g in &groups {
         s.push_str(&format!(
             "| {} | {} | {} |",
-            g[0].result.case_label,
-            cell(&values(g, |m: &Member| m.numbers.gap_depth), f3),
-            cell(&values(g, |m: &Member| m.numbers.gap_width), |v| format!(
-                "{v:.2}"
-            )),
+            g[0].case_label,
+            cell(&values(g, |r: &PlanetCaseResult| r.numbers.gap_depth), f3),
+            cell(
+                &values(g, |r: &PlanetCaseResult| r.numbers.gap_width),
+                |v| format!("{v:.2}")
+            ),
         ));
         for k in 0..exp.output.wake_radii.len() {
             s.push_str(&format!(
                 " {} |",
-                cell(&values(g, |m: &Member| m.numbers.wake_contrast[k]), f3)
+                cell(
+                    &values(g, |r: &PlanetCaseResult| r.numbers.wake_contrast[k]),
+                    f3
+                )
             ));
         }
         s.push_str(&format!(
             " {} | {} |\n",
-            cell(&values(g, |m: &Member| m.numbers.multiplier_away), f3),
-            cell(&values(g, |m: &Member| m.numbers.multiplier_wake), f3),
+            cell(
+                &values(g, |r: &PlanetCaseResult| r.numbers.multiplier_away),
+                f3
+            ),
+            cell(
+                &values(g, |r: &PlanetCaseResult| r.numbers.multiplier_wake),
+                f3
+            ),
         ));
     }
     let names: Vec<String> = exp
@@ -1056,17 +1046,17 @@ fn ensemble_markdown<'a>(
         .iter()
         .map(|r| format!("wake contrast at {r} au"))
         .collect();
-    type Reader<'a> = Box<dyn Fn(&Member<'a>) -> f64>;
-    let readers: Vec<Reader<'a>> = (0..names.len())
-        .map(|k| Box::new(move |m: &Member<'a>| m.numbers.wake_contrast[k]) as Reader<'a>)
+    type Reader = Box<dyn Fn(&PlanetCaseResult) -> f64>;
+    let readers: Vec<Reader> = (0..names.len())
+        .map(|k| Box::new(move |r: &PlanetCaseResult| r.numbers.wake_contrast[k]) as Reader)
         .collect();
-    let measures: Vec<Measure<Member<'a>>> = names
+    let measures: Vec<Measure<PlanetCaseResult>> = names
         .iter()
         .zip(&readers)
         .map(|(name, read)| (name.as_str(), read.as_ref()))
         .collect();
     s.push_str(&orderings_markdown(
-        &members,
+        results,
         crate::paper::FIG5_ORDERINGS,
         &measures,
         |v| format!("{v:.3}"),
@@ -1146,7 +1136,6 @@ pub fn repro(
         (r, rayon::current_num_threads())
     })?;
     let results = results?;
-    let nums: Vec<PlanetNumbers> = results.iter().map(|r| r.numbers.clone()).collect();
     let e = exp.output.map_extent;
     let cells = exp.output.map_cells;
     // Maps and profiles of the first realisation run of each case.
@@ -1161,7 +1150,9 @@ pub fn repro(
         .collect();
     if let Some(r) = first.iter().find(|r| r.final_position.is_empty()) {
         anyhow::bail!(
-            "{}: `{}` comes from its record ({}), which keeps no particles, and its Σ map needs              them: the first realisation of each case must run here, resume from its              checkpoint, or come with its checkpoint from a --merge part",
+            "{}: `{}` comes from its record ({}), which keeps no particles, and its Σ map needs \
+             them: the first realisation of each case must run here, resume from its \
+             checkpoint, or come with its checkpoint from a --merge part",
             file.display(),
             r.label,
             record::path(&out, &r.label).display()
@@ -1220,7 +1211,7 @@ pub fn repro(
         &|area| profiles_on(area, &first, a),
         &|area| profiles_on(area, &first, a),
     )?;
-    let md = markdown(&exp, &results, &nums, opts.scale);
+    let md = markdown(&exp, &results, opts.scale);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     let identity: Vec<(&str, &str, usize, u64)> = results
         .iter()
@@ -1237,19 +1228,31 @@ pub fn repro(
     columns.extend([
         Column::new(
             "gap_depth".into(),
-            nums.iter().map(|n| n.gap_depth).collect::<Vec<_>>(),
+            results
+                .iter()
+                .map(|r| r.numbers.gap_depth)
+                .collect::<Vec<_>>(),
         ),
         Column::new(
             "gap_width_au".into(),
-            nums.iter().map(|n| n.gap_width).collect::<Vec<_>>(),
+            results
+                .iter()
+                .map(|r| r.numbers.gap_width)
+                .collect::<Vec<_>>(),
         ),
         Column::new(
             "mean_multiplier_away".into(),
-            nums.iter().map(|n| n.multiplier_away).collect::<Vec<_>>(),
+            results
+                .iter()
+                .map(|r| r.numbers.multiplier_away)
+                .collect::<Vec<_>>(),
         ),
         Column::new(
             "mean_multiplier_wake".into(),
-            nums.iter().map(|n| n.multiplier_wake).collect::<Vec<_>>(),
+            results
+                .iter()
+                .map(|r| r.numbers.multiplier_wake)
+                .collect::<Vec<_>>(),
         ),
         Column::new(
             "accreted_planet_msun".into(),
@@ -1296,7 +1299,10 @@ pub fn repro(
     for (k, radius) in exp.output.wake_radii.iter().enumerate() {
         frame.with_column(Column::new(
             format!("wake_contrast_{radius}au").into(),
-            nums.iter().map(|n| n.wake_contrast[k]).collect::<Vec<_>>(),
+            results
+                .iter()
+                .map(|r| r.numbers.wake_contrast[k])
+                .collect::<Vec<_>>(),
         ))?;
     }
     crate::report::write_frame(&mut frame, &out, &exp.experiment.name)?;
