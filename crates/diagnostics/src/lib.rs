@@ -4,12 +4,14 @@
 //! - [`profile`]: surface-density profiles Σ(R) in radial bins;
 //! - [`ring`]: the ring-spreading measures (Σ_max, δΣ, its least-squares trend, the radial
 //!   variance and the effective viscosity it implies);
+//! - [`dissipation`]: the viscous dissipation split by the term of Π_ij it comes from;
 //! - [`alignment`]: prograde and retrograde linear alignments of close neighbours (δA±);
 //! - [`map`]: SPH interpolation of Σ onto a grid or points;
 //! - [`periodogram`]: the dominant period of an unevenly sampled series (Lomb-Scargle);
 //! - [`stats`]: summary statistics of a per-particle quantity (switch values).
 
 pub mod alignment;
+pub mod dissipation;
 pub mod map;
 pub mod periodogram;
 pub mod profile;

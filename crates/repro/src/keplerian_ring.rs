@@ -13,6 +13,7 @@ use crate::config::{ConfigError, Meta, Numerics, RingSetup, Scale, validate_av};
 use crate::runner::{self, Progress, RunOptions};
 use crate::validate::Checker;
 use anyhow::Context;
+use diagnostics::dissipation::{DissipationSplit, dissipation_split};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use polars::prelude::*;
@@ -200,6 +201,9 @@ pub struct KeplerianResult {
     pub mean_multiplier: Vec<f64>,
     /// The first sample time (orbits) at which the fraction exceeds `break_fraction`.
     pub break_orbits: Option<f64>,
+    /// The AV dissipation of the whole ring by term, summed over the samples after t = 0
+    /// (so a time average times their count).
+    pub dissipation: DissipationSplit,
     pub particle_updates: u64,
     pub wall_seconds: f64,
     /// The end state (positions for the figure; written as a snapshot).
@@ -279,6 +283,7 @@ pub fn run_case(
         radial_dispersion: Vec::new(),
         mean_multiplier: Vec::new(),
         break_orbits: None,
+        dissipation: DissipationSplit::default(),
         particle_updates: 0,
         wall_seconds: 0.0,
         final_snapshot: crate::snapshot::ParticleSnapshot::of(&sim),
@@ -306,6 +311,10 @@ pub fn run_case(
         sim.advance_block()
             .map_err(|e| anyhow::anyhow!("case `{}`: {e}", case.label))?;
         sample(&sim, &mut out);
+        let heating = sim.viscous_heating();
+        out.dissipation =
+            out.dissipation
+                .plus(&dissipation_split(&sim.particles.mass, &heating, |_| true));
         bar.set_position(b as u64);
     }
     bar.finish();
@@ -339,6 +348,11 @@ pub fn summary_frame(results: &[KeplerianResult]) -> PolarsResult<DataFrame> {
             r.radial_dispersion.last().copied().unwrap_or(0.0)
         }),
         col("mean_multiplier", &|r| mean(&r.mean_multiplier)),
+        col("dissipation_linear", &|r| r.dissipation.linear),
+        col("dissipation_quadratic", &|r| r.dissipation.quadratic),
+        col("dissipation_quadratic_unswitched", &|r| {
+            r.dissipation.quadratic_unswitched
+        }),
         col("particle_updates", &|r| r.particle_updates as f64),
         col("wall_seconds", &|r| r.wall_seconds),
         col("updates_per_second", &|r| {
@@ -389,8 +403,10 @@ pub fn markdown(
          Outside: mass fraction outside the initial annulus {}-{} au (accreted mass included) at the end. \
          Break: the first time that fraction exceeds {} (— if never). σ_R/v_K: mass-weighted rms radial \
          velocity over the local Kepler speed at the end (a cold ring on circles has 0). f̄: mean AV \
-         multiplier over the run.\n\n\
-         | case | α | β | outside (%) | break (orbits) | σ_R/v_K | f̄ | updates/s |\n|---|---|---|---|---|---|---|---|\n",
+         multiplier over the run. β μ²: the quadratic term's share of the AV dissipation over the run \
+         (summed over the samples); unswitched/run: the dissipation with β μ² at full strength on \
+         the same pairs over the run's (1 where the switch leaves β alone: no switch, `α only`).\n\n\
+         | case | α | β | outside (%) | break (orbits) | σ_R/v_K | f̄ | β μ² (%) | unswitched/run | updates/s |\n|---|---|---|---|---|---|---|---|---|---|\n",
         exp.experiment.description,
         "Cullen & Dehnen (2010, Sect. 4.3) Keplerian ring:",
         exp.ring.particles,
@@ -406,7 +422,7 @@ pub fn markdown(
     for r in results {
         let end = |v: &[f64]| v.last().copied().unwrap_or(0.0);
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             r.label,
             r.alpha,
             r.beta,
@@ -414,6 +430,8 @@ pub fn markdown(
             r.break_orbits.map_or("—".to_owned(), |t| format!("{t:.2}")),
             crate::report::significant_plain(end(&r.radial_dispersion), 2),
             crate::report::significant_plain(mean(&r.mean_multiplier), 2),
+            share_cell(100.0 * r.dissipation.quadratic_share()),
+            share_cell(r.dissipation.unswitched_over_switched()),
             crate::report::significant_plain(
                 r.particle_updates as f64 / r.wall_seconds.max(1e-9),
                 2
@@ -421,6 +439,15 @@ pub fn markdown(
         ));
     }
     s
+}
+
+/// A ratio to two significant digits, "—" where there is no dissipation to share.
+fn share_cell(v: f64) -> String {
+    if v.is_finite() {
+        crate::report::significant_plain(v, 2)
+    } else {
+        "—".to_owned()
+    }
 }
 
 /// Particles at the end, one panel per case (at most `MAX_POINTS` drawn per panel, every

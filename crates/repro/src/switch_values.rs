@@ -5,6 +5,7 @@
 use crate::config::{Meta, Numerics, RingSetup, validate_av, validate_gas};
 use crate::ic::gaussian_ring;
 use crate::validate::{Checker, MAX_DURATION_YEARS};
+use diagnostics::dissipation::{DissipationSplit, dissipation_split};
 use diagnostics::stats::{Summary, summarise};
 use serde::{Deserialize, Serialize};
 use sph_core::eos::SoundSpeed;
@@ -333,6 +334,8 @@ pub struct SwitchValuesResult {
     pub settle_wall_seconds: f64,
     /// Particles the star accreted while the ring settled.
     pub settle_accreted: usize,
+    /// The AV dissipation of the settling ring by term, summed over its samples.
+    pub settle_dissipation: DissipationSplit,
     /// The random and the settled ring (written as `snapshots/<name>.parquet`).
     pub snapshots: Vec<(String, crate::snapshot::ParticleSnapshot)>,
 }
@@ -392,12 +395,14 @@ fn robust_row(sweep: &str, disc: &str, value: f64, v: &SwitchValues, inside: &[b
     }
 }
 
-/// Evolves the random ring with pressure and AV (the paper: controlled by B) to settle it.
+/// Evolves the random ring with pressure and AV (the paper: controlled by B) to settle it;
+/// returns the settled ring, the particles accreted and the AV dissipation by term summed
+/// over the samples.
 pub fn settle(
     exp: &SwitchValuesExperiment,
     snap: &Snapshot,
     bar: &indicatif::ProgressBar,
-) -> anyhow::Result<(Snapshot, usize)> {
+) -> anyhow::Result<(Snapshot, usize, DissipationSplit)> {
     let (pos, vel, mass) = snap.clone();
     let s = &exp.settling;
     let n = &exp.numerics;
@@ -421,6 +426,7 @@ pub fn settle(
         s.switch.build::<2>(s.alpha)?,
     )?;
     let blocks = (s.years / n.sample_interval_years).round() as usize;
+    let mut dissipation = DissipationSplit::default();
     for k in 1..=blocks {
         crate::runner::stop_point(|| {
             format!(
@@ -429,12 +435,14 @@ pub fn settle(
             )
         })?;
         sim.advance_block()?;
+        let heating = sim.viscous_heating();
+        dissipation = dissipation.plus(&dissipation_split(&sim.particles.mass, &heating, |_| true));
         bar.set_position((k as f64 * n.sample_interval_years) as u64);
     }
     bar.finish();
     let accreted = sim.accreted()[0].particles;
     let p = sim.particles;
-    Ok(((p.position, p.velocity, p.mass), accreted))
+    Ok(((p.position, p.velocity, p.mass), accreted, dissipation))
 }
 
 /// Runs the whole experiment.
@@ -465,7 +473,7 @@ pub fn run(
     ));
     let start = std::time::Instant::now();
     let bar = progress.bar("settling", exp.settling.years.round() as u64);
-    let (settled, settle_accreted) = settle(exp, &random, &bar)?;
+    let (settled, settle_accreted, settle_dissipation) = settle(exp, &random, &bar)?;
     let settle_wall_seconds = start.elapsed().as_secs_f64();
     let (v, inside) = measure_with_zone(exp, nb, &settled, None)?;
     regions.extend(summarise_regions("settled", &v, &inside));
@@ -527,6 +535,7 @@ pub fn run(
         robustness,
         settle_wall_seconds,
         settle_accreted,
+        settle_dissipation,
         snapshots,
     })
 }
@@ -793,6 +802,12 @@ pub fn markdown(
     s.push_str(&format!(
         "While settling, the star accreted {} particles (accretion radius {} au).\n\n",
         res.settle_accreted, exp.settling.accretion_radius
+    ));
+    let d = &res.settle_dissipation;
+    s.push_str(&format!(
+        "Which AV term did the work while the ring settled (summed over its samples): the quadratic term β μ² gave {:.1} % of the AV dissipation, the linear term α c̄ μ the rest; with β μ² at full strength on the same pairs (the switch on the linear term only) the dissipation would be {:.2} times as large.\n\n",
+        100.0 * d.quadratic_share(),
+        d.unswitched_over_switched()
     ));
     s.push_str("Mean over the particles outside (`disk`) and inside (`conv`) the convergence zone; the paper's value in brackets where it has one. Rec surviving: the fraction of the approach speeds in μ_ij that slope-limited reconstruction leaves (1: the standard AV; the time-dependent methods TDV, SPHENIX and G2 integrate α in time and have no snapshot value: their run means are in Tables 2 and 3).\n\n");
     s.push_str("| disc | region | N | B (paper) | B, 0 where ∇·v>0 | NK as printed (paper) | NK, abs | CD10 α_loc (ours) | Rec surviving (ours) | median B | median NK | B>0.3 | B>0.6 | NK>0.3 | NK>0.6 |\n");

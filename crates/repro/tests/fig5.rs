@@ -51,6 +51,10 @@ fn an_interrupted_and_resumed_run_is_bit_identical() {
             whole.accreted_planet.to_bits(),
             resumed.accreted_planet.to_bits()
         );
+        // The dissipation split too: a resumed run, which has no neighbour lists at its
+        // end, measures it on the same refreshed state.
+        assert_eq!(whole.numbers, resumed.numbers, "{}", case.label);
+        assert!(whole.numbers.dissipation_away.linear > 0.0);
         // The timings span both parts of the run: every update since t = 0 is timed (the
         // uninterrupted run's steps and its initial computation of every particle), though
         // this process took only those after the resume.
@@ -143,7 +147,9 @@ fn fig5_at_ci_scale() {
     let exp = PlanetExperiment::parse(&text, Path::new("fig5.toml"))
         .unwrap()
         .at_scale(Scale::Ci);
-    let mut snap = String::from("case,gap_depth,gap_width,wakes,f_away,f_wake,accreted\n");
+    let mut snap = String::from(
+        "case,gap_depth,gap_width,wakes,f_away,f_wake,quadratic_share_away,quadratic_share_wake,accreted\n",
+    );
     for r in &results {
         // Mass is conserved: what is not in the disc was accreted.
         let disc: f64 = r.final_mass.iter().sum();
@@ -155,8 +161,14 @@ fn fig5_at_ci_scale() {
                 .all(|f| f.is_finite() && *f >= 0.0)
         );
         let n = &r.numbers;
+        // Every switch here scales β μ² by f̄ < 1 somewhere (Eq. 2), so the quadratic term
+        // unswitched would dissipate more than the run's, in the wake and away from it.
+        for d in [&n.dissipation_away, &n.dissipation_wake] {
+            assert!(d.linear > 0.0 && d.quadratic > 0.0, "{}: {d:?}", r.label);
+            assert!(d.quadratic_unswitched > d.quadratic, "{}: {d:?}", r.label);
+        }
         snap.push_str(&format!(
-            "{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{}\n",
             r.label,
             significant(n.gap_depth, 3),
             significant(n.gap_width, 3),
@@ -167,6 +179,8 @@ fn fig5_at_ci_scale() {
                 .join(" "),
             significant(n.multiplier_away, 3),
             significant(n.multiplier_wake, 3),
+            significant(n.dissipation_away.quadratic_share(), 3),
+            significant(n.dissipation_wake.quadratic_share(), 3),
             r.accreted_particles
         ));
     }
@@ -202,6 +216,29 @@ fn the_reduced_files_differ_from_fig5_only_in_particles_and_name() {
         assert_eq!(particles(&reduced), n, "{file}");
         assert_eq!(paper, strip(reduced), "{file}");
     }
+}
+
+/// fig5_eq2_pair.toml is fig5_reduced.toml with its B and NK cases alone, so that its runs
+/// are realisation 1 of fig5_reduced's (the same disc) under the engine's current physics.
+#[test]
+fn the_paired_file_is_fig5_reduced_with_b_and_nk_only() {
+    let read = |name: &str| -> toml::Table {
+        let text = std::fs::read_to_string(root().join("experiments").join(name)).unwrap();
+        toml::from_str(&text).unwrap()
+    };
+    let strip = |mut t: toml::Table| {
+        let e = t["experiment"].as_table_mut().unwrap();
+        e.remove("name");
+        e.remove("description");
+        let cases = t["case"].as_array_mut().unwrap();
+        cases.retain(|c| ["B", "NK"].contains(&c["label"].as_str().unwrap()));
+        assert_eq!(cases.len(), 2);
+        t
+    };
+    assert_eq!(
+        strip(read("fig5_reduced.toml")),
+        strip(read("fig5_eq2_pair.toml"))
+    );
 }
 
 /// `--case` picks which cases run, not what the experiment is: a case's checkpoint written

@@ -37,7 +37,7 @@ fn keplerian_ring_at_ci_scale() {
         assert!(meta.len() > 100, "{f} is nearly empty");
     }
     common::assert_snapshots(&out.join("snapshots"), results.len(), 1..=1500);
-    assert!(md.contains("| CD10 β∝α |"));
+    assert!(md.contains("| CD10 α only |"));
     let find = |l: &str| results.iter().find(|r| r.label == l).unwrap();
     let end = |l: &str| *find(l).outside_fraction.last().unwrap();
     // Without AV a cold ring stays on its circles: no mass leaves the annulus, and the
@@ -50,9 +50,10 @@ fn keplerian_ring_at_ci_scale() {
     for r in &results {
         assert!(*r.outside_fraction.last().unwrap() >= 0.0, "{}", r.label);
     }
-    // The quadratic term with β = 2 acts on every approaching pair whatever the switch sets;
-    // reconstruction (which also removes the linear part of v_ij from μ_ij) and β following
-    // the switch both take most of it away: less than half of what the standard AV loses.
+    // The quadratic term with β = 2 acts on every approaching pair where the switch leaves it
+    // at full strength (no switch, `α only`); reconstruction (which also removes the linear
+    // part of v_ij from μ_ij) and Eq. (2) (β scaled with α) both take most of it away: less
+    // than half of what the standard AV loses.
     assert!(end("None") > 0.02, "standard AV loses {}", end("None"));
     assert!(
         end("Rec") < 0.5 * end("None"),
@@ -61,25 +62,53 @@ fn keplerian_ring_at_ci_scale() {
         end("None")
     );
     assert!(
-        end("CD10 β∝α") < 0.5 * end("CD10"),
-        "β∝α {} vs CD10 {}",
-        end("CD10 β∝α"),
-        end("CD10")
+        end("CD10") < 0.5 * end("CD10 α only"),
+        "CD10 {} vs CD10 α only {}",
+        end("CD10"),
+        end("CD10 α only")
     );
+    // The dissipation split: none without AV; the unswitched quadratic term is the run's
+    // where nothing scales β (f = 1, or `α only`), and more where Eq. (2) scales it by f < 1.
+    let split = |l: &str| find(l).dissipation;
+    assert_eq!(
+        split("α=0 (no AV)").linear + split("α=0 (no AV)").quadratic,
+        0.0
+    );
+    for l in ["None", "LP10", "CD10 α only"] {
+        assert_eq!(split(l).quadratic, split(l).quadratic_unswitched, "{l}");
+        assert!(split(l).quadratic > 0.0, "{l}");
+    }
+    for l in ["B", "NK", "CD10"] {
+        assert!(
+            split(l).quadratic < split(l).quadratic_unswitched,
+            "{l}: {:?}",
+            split(l)
+        );
+    }
+    for l in ["B", "CD10"] {
+        assert!(
+            split(l).unswitched_over_switched() > 1.5,
+            "{l}: {:?}",
+            split(l)
+        );
+    }
 
     // Snapshot of our numbers, 3 significant digits (wall times excluded).
-    let mut snap =
-        String::from("case,outside_end,break_orbits,radial_dispersion_end,mean_f,updates\n");
+    let mut snap = String::from(
+        "case,outside_end,break_orbits,radial_dispersion_end,mean_f,quadratic_share,unswitched_over_run,updates\n",
+    );
     for r in &results {
         let mean_f = r.mean_multiplier.iter().sum::<f64>() / r.mean_multiplier.len() as f64;
         snap.push_str(&format!(
-            "{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{}\n",
             r.label,
             significant(*r.outside_fraction.last().unwrap(), 3),
             r.break_orbits
                 .map_or("none".to_owned(), |t| format!("{t:.2}")),
             significant(*r.radial_dispersion.last().unwrap(), 3),
             significant(mean_f, 3),
+            significant(r.dissipation.quadratic_share(), 3),
+            significant(r.dissipation.unswitched_over_switched(), 3),
             r.particle_updates
         ));
     }

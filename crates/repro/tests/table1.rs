@@ -85,6 +85,11 @@ fn table1_at_ci_scale() {
             "{disc}: NK in the zone not monotone in amplitude: {nk:?}"
         );
     }
+    // The settling ring's B scales both AV terms (Eq. 2): B < 1 on its pairs, so β μ² at
+    // full strength would dissipate more; both terms do some of the work.
+    let d = res.settle_dissipation;
+    assert!(d.linear > 0.0 && d.quadratic > 0.0, "{d:?}");
+    assert!(d.unswitched_over_switched() > 1.0, "{d:?}");
     insta::assert_snapshot!("table1_ci", md);
     let _ = std::fs::remove_dir_all(&out);
 }

@@ -3,12 +3,15 @@
 //! a_i = −Σ_j m_j [ P_i/(Ω_i ρ_i²) ∇_i W_ij(h_i) + P_j/(Ω_j ρ_j²) ∇_i W_ij(h_j) + Π_ij ∇_i W̄_ij ]
 //! with ∇W̄_ij = ½ [∇W_ij(h_i) + ∇W_ij(h_j)] and, for approaching pairs (v_ij·r_ij < 0),
 //! Π_ij = (−ᾱ_ij c̄_ij μ_ij + β μ_ij²)/ρ̄_ij, μ_ij = h̄_ij v_ij·r_ij/(r_ij² + 0.01 h̄_ij²)
-//! (Monaghan & Gingold 1983; Monaghan 1992), ᾱ_ij = α (f_i + f_j)/2 from the switch.
+//! (Monaghan & Gingold 1983; Monaghan 1992). The switch's multipliers f_i scale the whole
+//! pair term, Π_ij → ((f_i + f_j)/2) Π_ij (Cartwright & Stamatellos 2010, Eq. 2; Balsara 1995;
+//! Morris & Monaghan 1997 and Cullen & Dehnen 2010 with β = 2α_i): ᾱ_ij = α f̄_ij and
+//! β_ij = β f̄_ij, f̄_ij = (f_i + f_j)/2.
 //! A switch may change the pair term's form ([`PairForm`]): the linear term on receding pairs
-//! too (the disc form of Lodato & Price 2010), β_ij = β (f_i + f_j)/2 (the quadratic term
-//! following the switch, Chen & Nixon 2025), or v_ij replaced in Π_ij by the difference of
-//! velocities reconstructed to the pair's midpoint with a slope limiter (Frontiere, Raskin &
-//! Owen 2017; Rosswog 2020). The default form is the one above.
+//! too (the disc form of Lodato & Price 2010), the multiplier on the linear term only (β μ²
+//! at full strength whatever the switch says, as in Phantom), or v_ij replaced in Π_ij by the
+//! difference of velocities reconstructed to the pair's midpoint with a slope limiter
+//! (Frontiere, Raskin & Owen 2017; Rosswog 2020). The default form is the one above.
 //! The AV heating rate du_i/dt = ½ Σ_j m_j Π_ij v_ij·∇_i W̄_ij is returned even for an
 //! isothermal gas, so the energy AV dissipates can be reported.
 //! Each pair term is antisymmetric in i and j, so Σ m_i a_i = 0 to round-off.
@@ -34,16 +37,17 @@ pub struct Viscosity {
     pub form: PairForm,
 }
 
-/// How Π_ij is formed. The default is Monaghan-Gingold on approaching pairs with a constant β.
+/// How Π_ij is formed. The default is Monaghan-Gingold on approaching pairs, the switch
+/// multiplying both terms (Eq. 2 of Cartwright & Stamatellos 2010).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PairForm {
     /// Apply the linear term −ᾱ c̄ μ_ij to receding pairs as well (the quadratic term stays on
     /// approaching pairs): the disc form of Lodato & Price (2010; Phantom's disc
     /// viscosity). μ_ij already carries their factor h/|r_ij|.
     pub receding_pairs: bool,
-    /// β_ij = β (f_i + f_j)/2 instead of β, so that β/ᾱ_ij stays β/α wherever the switch sets
-    /// α (Chen & Nixon 2025).
-    pub beta_follows_switch: bool,
+    /// The switch multiplies the linear term only: β_ij = β on every approaching pair,
+    /// whatever f_i and f_j (Phantom's form, which Chen & Nixon 2025 set against β ∝ α).
+    pub linear_term_only: bool,
     /// Π_ij from velocities reconstructed to the pair's midpoint (see [`Reconstruction`]).
     pub reconstruction: Option<Reconstruction>,
 }
@@ -310,14 +314,11 @@ fn hydro_force_batched<const D: usize, const GENERAL: bool>(
                 vr
             };
             let alpha_ij = visc.alpha * 0.5 * (fi + b.av_multiplier[k]);
+            let beta_switched = visc.beta * 0.5 * (fi + b.av_multiplier[k]);
             let beta_ij = if GENERAL {
-                select(
-                    visc.form.beta_follows_switch,
-                    visc.beta * 0.5 * (fi + b.av_multiplier[k]),
-                    visc.beta,
-                )
+                select(visc.form.linear_term_only, visc.beta, beta_switched)
             } else {
-                visc.beta
+                beta_switched
             };
             let hbar = 0.5 * (hi + hj);
             let mu = hbar * vr_av / (r2 + 0.01 * hbar * hbar);
@@ -336,7 +337,7 @@ fn hydro_force_batched<const D: usize, const GENERAL: bool>(
             } else {
                 approaching
             };
-            let viscous = applies && (alpha_ij > 0.0 || visc.beta > 0.0);
+            let viscous = applies && (alpha_ij > 0.0 || beta_ij > 0.0);
             let m_j = b.mass[k];
             scalar = select(viscous, scalar + pi_ij * dw_bar, scalar);
             b.heating[k] = select(viscous, 0.5 * m_j * pi_ij * dw_bar * approach, 0.0);
@@ -369,6 +370,82 @@ fn hydro_force_batched<const D: usize, const GENERAL: bool>(
     }
 }
 
+/// Particle i's AV heating rate du_i/dt = ½ Σ_j m_j Π_ij v_ij·∇_i W̄_ij split by the term of
+/// Π_ij it comes from, to show which term does the work.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ViscousHeating {
+    /// From −ᾱ_ij c̄_ij μ_ij/ρ̄_ij.
+    pub linear: f64,
+    /// From β_ij μ_ij²/ρ̄_ij, as the run's form sets β_ij.
+    pub quadratic: f64,
+    /// From β μ_ij²/ρ̄_ij with the switch off that term (f̄_ij = 1, the linear-only form):
+    /// what the quadratic term would dissipate on the same pairs without Eq. (2).
+    pub quadratic_unswitched: f64,
+}
+
+/// [`ViscousHeating`] of particle `i`: the pair terms of [`hydro_force`], one at a time (a
+/// diagnostic, not the force loop, which sums the two terms in one Π_ij; the parts add up to
+/// its `av_heating` to round-off).
+pub fn viscous_heating_terms<const D: usize>(
+    kernel: Kernel,
+    visc: &Viscosity,
+    domain: &Domain<D>,
+    view: &NeighbourView<'_, D>,
+    i: usize,
+    neighbours: &[u32],
+) -> ViscousHeating {
+    let (p, velocity) = (view.particles, view.velocity);
+    let (xi, vi, hi, rho_i, ci, fi) = (
+        p.position[i],
+        velocity[i],
+        p.smoothing_length[i],
+        p.density[i],
+        p.sound_speed[i],
+        p.av_multiplier[i],
+    );
+    let kernel_i = ScaledKernel::<D>::with_inverse_h(kernel, view.factors[i].inverse_h);
+    let mut out = ViscousHeating::default();
+    for &jj in neighbours {
+        let j = jj as usize;
+        let rij = domain.separation(&xi, &p.position[j]);
+        let r2 = rij.norm_squared();
+        if r2 == 0.0 {
+            continue;
+        }
+        let r = r2.sqrt();
+        let fj = view.factors[j];
+        let dw_bar = 0.5
+            * (kernel_i.derivative(r)
+                + ScaledKernel::<D>::with_inverse_h(kernel, fj.inverse_h).derivative(r));
+        let vr = (vi - velocity[j]).dot(&rij);
+        let vr_av = match visc.form.reconstruction {
+            Some(rec) => vr - reconstruction_correction(&rec, view, i, j, &rij),
+            None => vr,
+        };
+        let approaching = vr_av < 0.0;
+        if !(approaching || visc.form.receding_pairs) {
+            continue;
+        }
+        let f_ij = 0.5 * (fi + fj.av_multiplier);
+        let beta_ij = if visc.form.linear_term_only {
+            visc.beta
+        } else {
+            visc.beta * f_ij
+        };
+        let hbar = 0.5 * (hi + fj.smoothing_length);
+        let mu = hbar * vr_av / (r2 + 0.01 * hbar * hbar);
+        let rhobar = 0.5 * (rho_i + fj.density);
+        // ½ m_j (Π term) ∇_i W̄_ij·v_ij, with ∇_i W̄_ij·v_ij = dW̄/dr v_ij·r_ij/r.
+        let weight = 0.5 * fj.mass * dw_bar * vr / r / rhobar;
+        out.linear += weight * (-visc.alpha * f_ij * 0.5 * (ci + fj.sound_speed) * mu);
+        if approaching {
+            out.quadratic += weight * beta_ij * mu * mu;
+            out.quadratic_unswitched += weight * visc.beta * mu * mu;
+        }
+    }
+    out
+}
+
 /// [`Reconstruction::correction`] of the pair (i, j) at separation `rij` = x_i − x_j.
 #[inline(always)]
 fn reconstruction_correction<const D: usize>(
@@ -399,7 +476,7 @@ fn select(take_first: bool, a: f64, b: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::particles::{Particles, pair_factors};
+    use crate::particles::{PairFactors, Particles, pair_factors};
     use crate::test_support::uniform;
 
     /// The force loop as a plain loop over the list, one pair at a time: the batched loop
@@ -444,10 +521,10 @@ mod tests {
                 None => vr,
             };
             let alpha_ij = visc.alpha * 0.5 * (fi + fj.av_multiplier);
-            let beta_ij = if visc.form.beta_follows_switch {
-                visc.beta * 0.5 * (fi + fj.av_multiplier)
-            } else {
+            let beta_ij = if visc.form.linear_term_only {
                 visc.beta
+            } else {
+                visc.beta * 0.5 * (fi + fj.av_multiplier)
             };
             let hbar = 0.5 * (hi + fj.smoothing_length);
             let mu = hbar * vr_av / (r2 + 0.01 * hbar * hbar);
@@ -457,7 +534,7 @@ mod tests {
             let pi_ij = (-alpha_ij * cbar * mu + quadratic) / rhobar;
             let dw_bar = 0.5 * (dwi + dwj);
             let applies = vr_av < 0.0 || visc.form.receding_pairs;
-            if applies && (alpha_ij > 0.0 || visc.beta > 0.0) {
+            if applies && (alpha_ij > 0.0 || beta_ij > 0.0) {
                 scalar += pi_ij * dw_bar;
                 heat += 0.5 * fj.mass * pi_ij * dw_bar * approach;
             }
@@ -502,7 +579,7 @@ mod tests {
                 ..PairForm::default()
             },
             PairForm {
-                beta_follows_switch: true,
+                linear_term_only: true,
                 ..PairForm::default()
             },
             PairForm {
@@ -649,7 +726,7 @@ mod tests {
     }
 
     #[test]
-    fn the_disc_form_acts_on_receding_pairs_and_beta_can_follow_the_switch() {
+    fn the_disc_form_acts_on_receding_pairs() {
         // Two particles receding: no AV in the default form; in the disc form the linear term
         // −ᾱ c̄ μ/ρ̄ with μ > 0, which pulls them together (a brake on the separation).
         let mut p = Particles::<2>::new(
@@ -690,34 +767,120 @@ mod tests {
         });
         assert!(disc.acceleration[0] > 0.0, "{}", disc.acceleration);
         assert!(disc.av_heating > 0.0);
-        // With f_i = f_j = ½, β following the switch is β/2 exactly.
-        let (mut q, _) = random_particles::<2>(20, 5);
-        q.av_multiplier.iter_mut().for_each(|f| *f = 0.5);
-        let velocity: Vec<_> = q.velocity.clone();
+    }
+
+    /// Random particles with no pressure and every multiplier `f`, viewed with their own
+    /// velocities; `run` gives the hydro force of particle 0 over the rest for α, β and a form.
+    fn pressureless_with_multiplier(f: f64) -> (Particles<2>, Vec<Vector<2>>, Vec<PairFactors>) {
+        let (mut q, velocity) = random_particles::<2>(40, 5);
+        for i in 0..q.len() {
+            q.pressure[i] = 0.0;
+            q.av_multiplier[i] = f;
+        }
         let factors: Vec<_> = (0..q.len()).map(|i| pair_factors(&q, i)).collect();
+        (q, velocity, factors)
+    }
+
+    fn force_of_0(
+        q: &Particles<2>,
+        velocity: &[Vector<2>],
+        factors: &[PairFactors],
+        alpha: f64,
+        beta: f64,
+        form: PairForm,
+    ) -> HydroForce<2> {
         let view = NeighbourView {
-            particles: &q,
-            velocity: &velocity,
-            factors: &factors,
+            particles: q,
+            velocity,
+            factors,
         };
         let list: Vec<u32> = (1..q.len() as u32).collect();
-        let follows = Viscosity {
-            alpha: 1.0,
-            beta: 2.0,
-            form: PairForm {
-                beta_follows_switch: true,
-                ..PairForm::default()
-            },
+        let visc = Viscosity { alpha, beta, form };
+        hydro_force(Kernel::CubicSpline, &visc, &Domain::open(), &view, 0, &list)
+    }
+
+    #[test]
+    fn a_multiplier_of_one_half_halves_the_whole_viscous_term() {
+        // Eq. (2): Π_ij → f̄_ij Π_ij. With no pressure the acceleration is Σ of Π_ij terms
+        // alone, and halving every term (a power of two) halves the sum to the last bit.
+        let (q, v, fac) = pressureless_with_multiplier(0.5);
+        let (q1, v1, fac1) = pressureless_with_multiplier(1.0);
+        let form = PairForm::default();
+        let half = force_of_0(&q, &v, &fac, 1.0, 2.0, form);
+        let full = force_of_0(&q1, &v1, &fac1, 1.0, 2.0, form);
+        assert!(full.acceleration.norm() > 0.0 && full.av_heating > 0.0);
+        for k in 0..2 {
+            assert_eq!(
+                half.acceleration[k].to_bits(),
+                (0.5 * full.acceleration[k]).to_bits()
+            );
+        }
+        assert_eq!(half.av_heating.to_bits(), (0.5 * full.av_heating).to_bits());
+    }
+
+    #[test]
+    fn the_linear_only_form_halves_the_linear_term_and_keeps_the_quadratic_one() {
+        let (q, v, fac) = pressureless_with_multiplier(0.5);
+        let (q1, v1, fac1) = pressureless_with_multiplier(1.0);
+        let linear_only = PairForm {
+            linear_term_only: true,
+            ..PairForm::default()
         };
-        let halved = Viscosity {
-            alpha: 1.0,
-            beta: 1.0,
-            form: PairForm::default(),
-        };
-        let domain = Domain::open();
+        let switched = force_of_0(&q, &v, &fac, 1.0, 2.0, linear_only);
+        // ᾱ = ½ and β = 2 exactly: the unswitched pair term with α = ½, β = 2, bit for bit.
         assert_same_bits(
-            &hydro_force(Kernel::CubicSpline, &follows, &domain, &view, 0, &list),
-            &hydro_force(Kernel::CubicSpline, &halved, &domain, &view, 0, &list),
+            &switched,
+            &force_of_0(&q1, &v1, &fac1, 0.5, 2.0, PairForm::default()),
         );
+        // And the sum of half the unswitched linear term and the whole quadratic one.
+        let linear = force_of_0(&q1, &v1, &fac1, 1.0, 0.0, PairForm::default());
+        let quadratic = force_of_0(&q1, &v1, &fac1, 0.0, 2.0, PairForm::default());
+        let expected = 0.5 * linear.acceleration + quadratic.acceleration;
+        assert!(quadratic.acceleration.norm() > 0.1 * linear.acceleration.norm());
+        assert!(
+            (switched.acceleration - expected).norm() < 1e-12 * expected.norm(),
+            "{} against {expected}",
+            switched.acceleration
+        );
+    }
+
+    #[test]
+    fn the_heating_split_adds_up_to_the_heating_and_scales_with_the_switch() {
+        for f in [0.5, 1.0] {
+            let (q, v, fac) = pressureless_with_multiplier(f);
+            let view = NeighbourView {
+                particles: &q,
+                velocity: &v,
+                factors: &fac,
+            };
+            let list: Vec<u32> = (1..q.len() as u32).collect();
+            for visc in test_viscosities() {
+                let total = force_of_0(&q, &v, &fac, visc.alpha, visc.beta, visc.form).av_heating;
+                let split = viscous_heating_terms(
+                    Kernel::CubicSpline,
+                    &visc,
+                    &Domain::open(),
+                    &view,
+                    0,
+                    &list,
+                );
+                let sum = split.linear + split.quadratic;
+                assert!(
+                    (sum - total).abs() <= 1e-12 * total.abs(),
+                    "{visc:?}, f = {f}: {sum} against {total}"
+                );
+                if visc.beta == 0.0 {
+                    assert_eq!(split.quadratic, 0.0);
+                    assert_eq!(split.quadratic_unswitched, 0.0);
+                } else if visc.form.linear_term_only || f == 1.0 {
+                    assert_eq!(split.quadratic, split.quadratic_unswitched);
+                } else {
+                    // β f̄ μ² against β μ² on the same pairs: f̄ = ½.
+                    assert!(split.quadratic > 0.0);
+                    let ratio = split.quadratic / split.quadratic_unswitched;
+                    assert!((ratio - 0.5).abs() < 1e-14, "{visc:?}: {ratio}");
+                }
+            }
+        }
     }
 }

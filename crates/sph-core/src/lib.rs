@@ -13,6 +13,7 @@
 pub mod boundary;
 pub mod checkpoint;
 pub mod density;
+pub mod dissipation;
 pub mod eos;
 pub mod error;
 pub mod forces;

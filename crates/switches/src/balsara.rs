@@ -1,6 +1,7 @@
 //! The Balsara (1989) switch, Cartwright & Stamatellos (2010) Eqs. (1)-(2):
 //! B_i = |∇·v|_i / (|∇·v|_i + |∇×v|_i [+ 10⁻⁴ c_i/h_i]), with the kernel estimates of
-//! Eqs. (4)-(5); the pair uses (B_i + B_j)/2.
+//! Eqs. (4)-(5); the pair uses (B_i + B_j)/2 on the whole Π_ij, linear and quadratic term
+//! alike (the paper's Eq. 2, as Balsara 1995 defines it).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

@@ -3,13 +3,15 @@
 //! to a constant multiple of α, with α from a switch. Here any other switch sets f_i, and the
 //! pair uses ᾱ_ij = α (f_i + f_j)/2 and β_ij = β (f_i + f_j)/2, so β_ij/ᾱ_ij = β/α (the
 //! experiment's β and α; β = 2α for the customary α = 1, β = 2).
+//!
+//! That is Eq. (2) of Cartwright & Stamatellos (2010), the engine's default for every switch,
+//! so this wrapper is its base switch bit for bit; it differs only from a `linear_only` base
+//! (Phantom's form, against which Chen & Nixon proposed it), whose scope it restores.
 
 use crate::SwitchConfig;
 use crate::cullen_dehnen::CullenDehnenParams;
 use serde::{Deserialize, Serialize};
 use sph_core::SphError;
-use sph_core::forces::PairForm;
-use sph_core::switch::{SwitchContext, ViscositySwitch};
 
 /// The switch that sets α.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -37,51 +39,5 @@ impl ChenNixonParams {
             });
         }
         self.base.validate()
-    }
-}
-
-/// The base switch, with β following its multipliers.
-pub struct ChenNixon<const D: usize> {
-    base: Box<dyn ViscositySwitch<D>>,
-    name: String,
-}
-
-impl<const D: usize> ChenNixon<D> {
-    pub fn new(base: Box<dyn ViscositySwitch<D>>) -> Self {
-        let name = format!("{} β∝α", base.name());
-        Self { base, name }
-    }
-}
-
-impl<const D: usize> ViscositySwitch<D> for ChenNixon<D> {
-    fn name(&self) -> &str {
-        &self.name
-    }
-    fn init(&mut self, n: usize) {
-        self.base.init(n)
-    }
-    fn reindex(&mut self, indices: &[usize]) {
-        self.base.reindex(indices)
-    }
-    fn state(&self) -> Vec<f64> {
-        self.base.state()
-    }
-    fn restore(&mut self, state: &[f64]) -> Result<(), String> {
-        self.base.restore(state)
-    }
-    fn needs_kernel_gradients(&self) -> bool {
-        self.base.needs_kernel_gradients()
-    }
-    fn needs_exact_gradients(&self) -> bool {
-        self.base.needs_exact_gradients()
-    }
-    fn pair_form(&self) -> PairForm {
-        PairForm {
-            beta_follows_switch: true,
-            ..self.base.pair_form()
-        }
-    }
-    fn update(&mut self, ctx: &SwitchContext<'_, D>, active: &[u32], dt: &[f64]) -> Vec<f64> {
-        self.base.update(ctx, active, dt)
     }
 }

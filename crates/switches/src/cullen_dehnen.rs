@@ -10,7 +10,8 @@
 //!   α_i ← α_loc + (α_i − α_loc) e^{−Δt/τ_i}, τ_i = H_i/(2ℓ v_sig,i);
 //! - v_sig,i = max_j [c̄_ij − min(0, v_ij·r̂_ij)].
 //!
-//! The multiplier is f_i = α_i/α with α the experiment's α.
+//! The multiplier is f_i = α_i/α with α the experiment's α. It scales the whole Π_ij, so
+//! β_ij = 2ᾱ_ij for α = 1, β = 2, Cullen & Dehnen's β = 2α_i (the paper's Eq. 2).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

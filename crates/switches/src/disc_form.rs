@@ -2,7 +2,7 @@
 //! the linear term acts on approaching and receding pairs alike, so that it is a shear
 //! viscosity with a known coefficient, α_SS ≈ α h/(10 H) in 3D (Murray 1996: in 2D
 //! ν = α c h/8 for the Monaghan-Gingold term on every pair). The quadratic term stays on
-//! approaching pairs. Every multiplier is 1; the engine's μ_ij = h̄ v_ij·r_ij/(r_ij² + 0.01h̄²)
+//! approaching pairs. Every multiplier is 1 (so both terms act at full strength); the engine's μ_ij = h̄ v_ij·r_ij/(r_ij² + 0.01h̄²)
 //! already holds their factor h/|r_ij|.
 
 use serde::{Deserialize, Serialize};

@@ -16,7 +16,8 @@
 //! - α_i jumps up to α_loc, or decays towards it at the rate ℓ c_i/h_i (integrated exactly,
 //!   α ← α_loc + (α − α_loc) e^{−ℓ c Δt/h}), within [α_min, α_max].
 //!
-//! The multiplier is f_i = α_i/α with α the experiment's α; the pair term stays the engine's.
+//! The multiplier is f_i = α_i/α with α the experiment's α, on the whole Π_ij as every
+//! switch here (β_ij = β f̄_ij; the paper's Eq. 2).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

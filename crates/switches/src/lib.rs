@@ -2,17 +2,24 @@
 //!
 //! An experiment file names a switch with a `kind` and its parameters; [`SwitchConfig::build`]
 //! turns that into a boxed switch. Adding a switch is one new file plus one variant here.
+//!
+//! Every switch's multiplier scales the whole pair term Π_ij, its linear α c̄ μ and its
+//! quadratic β μ² parts alike (Cartwright & Stamatellos 2010, Eq. 2; the engine's default
+//! [`sph_core::forces::PairForm`]); `linear_only` wraps any switch to scale the linear term
+//! only (see [`term_scope`]).
 
 pub mod balsara;
 pub mod chen_nixon;
 pub mod cullen_dehnen;
 pub mod disc_form;
 pub mod gasoline2;
+pub mod linear_only;
 pub mod nk;
 pub mod none;
 pub mod reconstruction;
 pub mod sphenix;
 pub mod tdv;
+pub mod term_scope;
 
 use serde::{Deserialize, Serialize};
 use sph_core::SphError;
@@ -104,8 +111,10 @@ pub enum SwitchConfig {
     Reconstruction(reconstruction::ReconstructionParams),
     /// The disc form (Lodato & Price 2010): AV on receding pairs too.
     DiscForm(disc_form::DiscFormParams),
-    /// β following another switch's α (Chen & Nixon 2025).
+    /// β following another switch's α (Chen & Nixon 2025): Eq. (2), as every switch is.
     ChenNixon(chen_nixon::ChenNixonParams),
+    /// Another switch's multiplier on the linear term only (β μ² unswitched, as in Phantom).
+    LinearOnly(linear_only::LinearOnlyParams),
 }
 
 impl SwitchConfig {
@@ -122,6 +131,7 @@ impl SwitchConfig {
             SwitchConfig::Reconstruction(_) => "Rec",
             SwitchConfig::DiscForm(_) => "LP10",
             SwitchConfig::ChenNixon(_) => "β∝α",
+            SwitchConfig::LinearOnly(_) => "α only",
         }
     }
 
@@ -138,6 +148,7 @@ impl SwitchConfig {
             SwitchConfig::Reconstruction(p) => p.validate(),
             SwitchConfig::DiscForm(p) => p.validate(),
             SwitchConfig::ChenNixon(p) => p.validate(),
+            SwitchConfig::LinearOnly(p) => p.validate(),
         }
     }
 
@@ -158,9 +169,16 @@ impl SwitchConfig {
             SwitchConfig::Gasoline2(p) => Box::new(gasoline2::Gasoline2::new(*p, alpha)),
             SwitchConfig::Reconstruction(p) => Box::new(reconstruction::Reconstructed::new(*p, D)),
             SwitchConfig::DiscForm(_) => Box::new(disc_form::DiscForm),
-            SwitchConfig::ChenNixon(p) => {
-                Box::new(chen_nixon::ChenNixon::new(p.base.build::<D>(alpha)?))
-            }
+            SwitchConfig::ChenNixon(p) => Box::new(term_scope::TermScope::new(
+                p.base.build::<D>(alpha)?,
+                false,
+                "β∝α",
+            )),
+            SwitchConfig::LinearOnly(p) => Box::new(term_scope::TermScope::new(
+                p.base.build::<D>(alpha)?,
+                true,
+                "α only",
+            )),
         })
     }
 }
@@ -195,6 +213,7 @@ mod tests {
             "reconstruction",
             "disc_form",
             "chen_nixon",
+            "linear_only",
         ] {
             let err = parse(&format!(
                 r#"switch = {{ kind = "{kind}", epsilonn = 0.1 }}"#
@@ -210,7 +229,7 @@ mod tests {
         let cn = parse(r#"switch = { kind = "chen_nixon", base = { kind = "tdv" } }"#).unwrap();
         let built = cn.build::<2>(1.0).unwrap();
         assert_eq!(built.name(), "TDV β∝α");
-        assert!(built.pair_form().beta_follows_switch);
+        assert!(!built.pair_form().linear_term_only);
         let default = parse(r#"switch = { kind = "chen_nixon" }"#).unwrap();
         assert_eq!(default.build::<2>(1.0).unwrap().name(), "CD10 β∝α");
         let nested =
@@ -222,6 +241,35 @@ mod tests {
                 .to_string()
                 .contains("chen_nixon")
         );
+    }
+
+    #[test]
+    fn linear_only_scopes_any_switch_to_the_linear_term_and_chen_nixon_undoes_it() {
+        let lin =
+            parse(r#"switch = { kind = "linear_only", base = { kind = "balsara" } }"#).unwrap();
+        let built = lin.build::<2>(1.0).unwrap();
+        assert_eq!(built.name(), "B α only");
+        assert!(built.pair_form().linear_term_only);
+        // The disc form keeps its own form with the scope set.
+        let disc =
+            parse(r#"switch = { kind = "linear_only", base = { kind = "disc_form" } }"#).unwrap();
+        let form = disc.build::<2>(1.0).unwrap().pair_form();
+        assert!(form.linear_term_only && form.receding_pairs);
+        let undone = parse(
+            r#"switch = { kind = "chen_nixon", base = { kind = "linear_only", base = { kind = "nk" } } }"#,
+        )
+        .unwrap();
+        assert!(!undone.build::<2>(1.0).unwrap().pair_form().linear_term_only);
+        // A base is required, and a scope wrapper is no base of linear_only.
+        assert!(parse(r#"switch = { kind = "linear_only" }"#).is_err());
+        for base in ["linear_only", "chen_nixon"] {
+            let nested = parse(&format!(
+                r#"switch = {{ kind = "linear_only", base = {{ kind = "{base}", base = {{ kind = "tdv" }} }} }}"#
+            ))
+            .unwrap();
+            let err = nested.validate().unwrap_err().to_string();
+            assert!(err.contains("linear_only"), "{err}");
+        }
     }
 
     #[test]

@@ -5,7 +5,8 @@
 //!     r_j·v_j/(|r_j||v_j|) > ε (as printed; the `absolute` reading uses |r_j·v_j|), or
 //! (b) v_i² r_i / (v_j² r_j) > 1 + ε or < 1 − ε (v² r is constant in a Keplerian disc).
 //! NK_i = N_A/N_NEIB. In 3D, positions and velocities are projected onto the disc plane
-//! perpendicular to `axis`.
+//! perpendicular to `axis`. The pair uses (NK_i + NK_j)/2 on the whole Π_ij (the paper's
+//! Eq. 2 with NK in place of B).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

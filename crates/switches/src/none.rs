@@ -1,3 +1,4 @@
-//! No switch: the multiplier is 1 and AV acts on every approaching pair.
+//! No switch: the multiplier is 1 and AV, both its terms at full strength, acts on every
+//! approaching pair.
 
 pub use sph_core::switch::NoSwitch;

@@ -4,7 +4,8 @@
 //! the van Leer limiter Φ_ij and MAGMA2's damping of close pairs (the engine's
 //! [`sph_core::forces::Reconstruction`] has the equations). In a smooth flow ṽ_ij is of
 //! second order in the particle spacing, so the dissipation vanishes there; at a shock the
-//! limiter falls to zero and Π_ij is the usual one. Every multiplier is 1.
+//! limiter falls to zero and Π_ij is the usual one. Every multiplier is 1, so Eq. (2)'s scaling of
+//! the whole Π_ij leaves both terms at full strength.
 //!
 //! MAGMA2's η_crit = (32π/(3N))^{1/3} in 3D is the mean particle spacing over h for N
 //! neighbours within 2h; in d dimensions (V_d 2^d/N)^{1/d}, V_d the unit ball's volume.

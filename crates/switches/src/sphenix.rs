@@ -9,7 +9,8 @@
 //! - α_i jumps up to α_loc where α_loc > α_i, otherwise decays towards it on the time
 //!   H_i/(ℓ c_i), integrated implicitly: α ← (α + α_loc r)/(1 + r), r = ℓ c_i Δt/H_i
 //!   (as SWIFT integrates it);
-//! - the pair uses α_i B_i, B_i the Balsara factor.
+//! - the pair uses α_i B_i, B_i the Balsara factor, on the whole Π_ij (β_ij = β f̄_ij, as
+//!   every switch here; SWIFT keeps β constant, the `linear_only` reading).
 //!
 //! SWIFT multiplies the pair's means, ¼(α_i + α_j)(B_i + B_j); our engine takes the mean of
 //! per-particle multipliers, ½(α_i B_i + α_j B_j), which differs by ¼(α_i − α_j)(B_i − B_j),

@@ -5,7 +5,8 @@
 //! Over a step of length Δt the source is held fixed and the linear equation is integrated
 //! exactly: with k = 1/τ (+ S with the Rosswog factor) and the equilibrium α_eq,
 //! α(t+Δt) = α_eq + (α(t) − α_eq) e^{−kΔt}. The multiplier is f_i = α_i/α_max, α_max being
-//! the experiment's α.
+//! the experiment's α. It scales the whole Π_ij, so β_ij = β f̄_ij = 2ᾱ_ij for α = 1, β = 2
+//! (Morris & Monaghan's β = 2α_i; the paper's Eq. 2).
 
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};

@@ -13,6 +13,7 @@ use crate::config::{ConfigError, DiscSetup, Meta, Numerics, Scale, validate_gas}
 use crate::runner::{self, Progress, RunOptions};
 use crate::validate::Checker;
 use anyhow::Context;
+use diagnostics::dissipation::{DissipationSplit, dissipation_split};
 use diagnostics::map::{Grid, interpolate_points, surface_density_grid};
 use diagnostics::profile::{Profile, surface_density};
 use plotters::coord::Shift;
@@ -485,7 +486,7 @@ pub fn run_realisation(
     let p = &sim.particles;
     let acc = sim.accreted();
     let profile_end = profile_of(&p.position, &p.mass);
-    let result = PlanetCaseResult {
+    let mut result = PlanetCaseResult {
         label: case.label.clone(),
         case_label: file_case.label.clone(),
         realisation,
@@ -516,6 +517,10 @@ pub fn run_realisation(
         timed_updates: sim.stats().particle_updates - sim.stats().untimed_updates,
         step_criteria: sim.stats().step_criteria,
     };
+    (
+        result.numbers.dissipation_away,
+        result.numbers.dissipation_wake,
+    ) = dissipation_at_end(exp, &mut sim, planet_position)?;
     record::write(&record_path, &key, &result)?;
     Ok(result)
 }
@@ -534,6 +539,55 @@ pub struct PlanetNumbers {
     /// Mean AV multiplier away from the planet and in its wake (see [`numbers`]).
     pub multiplier_away: f64,
     pub multiplier_wake: f64,
+    /// AV dissipation by term away from the planet and in its wake, at the end (the state
+    /// refreshed: see [`dissipation_at_end`]); zero in a record written before it was
+    /// measured.
+    #[serde(default)]
+    pub dissipation_away: DissipationSplit,
+    #[serde(default)]
+    pub dissipation_wake: DissipationSplit,
+}
+
+/// Where a particle at `x` is, for the numbers: away from the planet at `planet` (more than
+/// 3 au from it and 2 au from its orbit of radius `a` in radius), in its wake (within 3 au,
+/// outside `inner`, 2 R_H), or neither.
+fn region(x: &Vector<2>, planet: &Vector<2>, a: f64, inner: f64) -> Option<Region> {
+    let d = (x - planet).norm();
+    if d > 3.0 && (x.norm() - a).abs() > 2.0 {
+        Some(Region::Away)
+    } else if d <= 3.0 && d > inner {
+        Some(Region::Wake)
+    } else {
+        None
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Region {
+    Away,
+    Wake,
+}
+
+/// The AV dissipation split by term ([`diagnostics::dissipation`]) away from the planet and
+/// in its wake, on the state of `sim` recomputed in place ([`Simulation::refresh`]: the
+/// neighbour lists a resumed run lacks, so that a case resumed at its end measures what the
+/// uninterrupted one does). Call it after everything else is read off the final state.
+pub fn dissipation_at_end(
+    exp: &PlanetExperiment,
+    sim: &mut Simulation<2>,
+    planet: Vector<2>,
+) -> anyhow::Result<(DissipationSplit, DissipationSplit)> {
+    sim.refresh()?;
+    let heating = sim.viscous_heating();
+    let (_, hill) = exp.planet_mass_and_hill_radius();
+    let a = exp.planet.orbit_radius;
+    let p = &sim.particles;
+    let within = |wanted: Region| {
+        dissipation_split(&p.mass, &heating, |i| {
+            region(&p.position[i], &planet, a, 2.0 * hill) == Some(wanted)
+        })
+    };
+    Ok((within(Region::Away), within(Region::Wake)))
 }
 
 /// Σ(R) on `edges` without the gas within `radius` of `centre`, each annulus's area
@@ -670,13 +724,16 @@ pub fn numbers(
         .collect();
     let (mut away, mut n_away, mut wake, mut n_wake) = (0.0, 0usize, 0.0, 0usize);
     for (x, &f) in p.position.iter().zip(&p.av_multiplier) {
-        let d = (x - planet).norm();
-        if d > 3.0 && (x.norm() - a).abs() > 2.0 {
-            away += f;
-            n_away += 1;
-        } else if d <= 3.0 && d > 2.0 * hill {
-            wake += f;
-            n_wake += 1;
+        match region(x, &planet, a, 2.0 * hill) {
+            Some(Region::Away) => {
+                away += f;
+                n_away += 1;
+            }
+            Some(Region::Wake) => {
+                wake += f;
+                n_wake += 1;
+            }
+            None => {}
         }
     }
     PlanetNumbers {
@@ -685,6 +742,8 @@ pub fn numbers(
         wake_contrast,
         multiplier_away: away / n_away.max(1) as f64,
         multiplier_wake: wake / n_wake.max(1) as f64,
+        dissipation_away: DissipationSplit::default(),
+        dissipation_wake: DissipationSplit::default(),
     }
 }
 
@@ -963,8 +1022,41 @@ pub fn markdown(exp: &PlanetExperiment, results: &[PlanetCaseResult], scale: Sca
                 .unwrap_or_default()
         ));
     }
+    s.push_str(&dissipation_markdown(results));
     s.push_str(&ensemble_markdown(exp, results));
     s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: from the inner edge of the trough inside the orbit to the outer edge of the trough outside it (troughs: runs of bins with Σ/Σ₀ < 1/2 that begin within 2 R_H of the orbit; the co-orbital bins between them count as gap whatever their Σ). Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake). Engine time: the seconds the engine spent stepping the case since t = 0, summed over the runs that resumed it (a part resumed from a checkpoint that kept no timings is left out, and updates/s is over the timed updates); mean active fraction: of the blocks this process ran.\n");
+    s
+}
+
+/// Which AV term dissipates, away from the planet and in its wake, at the end.
+fn dissipation_markdown(results: &[PlanetCaseResult]) -> String {
+    let mut s = String::from(
+        "\n## Which AV term dissipates (at the end)\n\n\
+         Σ m_i du_i/dt of the linear term α c̄ μ and of the quadratic term β μ², as the run's \
+         form scales them (Eq. 2: both by the switch; `α only`: the linear one alone); \
+         share: the quadratic term's; unswitched/run: the dissipation with β μ² at full \
+         strength on the same pairs over the run's (1 where the switch leaves β alone). \
+         Code units (M_sun au² per code time³).\n\n\
+         | case | away: linear | away: quadratic | away: share | away: unswitched/run | wake: linear | wake: quadratic | wake: share | wake: unswitched/run |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    let cells = |d: &DissipationSplit| {
+        format!(
+            "{:.3e} | {:.3e} | {:.3} | {:.3}",
+            d.linear,
+            d.quadratic,
+            d.quadratic_share(),
+            d.unswitched_over_switched()
+        )
+    };
+    for r in results {
+        s.push_str(&format!(
+            "| {} | {} | {} |\n",
+            r.label,
+            cells(&r.numbers.dissipation_away),
+            cells(&r.numbers.dissipation_wake)
+        ));
+    }
     s
 }
 
@@ -1225,50 +1317,36 @@ pub fn repro(
         })
         .collect();
     let mut columns = crate::report::identity_columns(&identity);
+    let number = |name: &str, value: &dyn Fn(&PlanetCaseResult) -> f64| {
+        Column::new(name.into(), results.iter().map(value).collect::<Vec<f64>>())
+    };
+    let year_particles = exp.disc.particles as f64 * exp.physics.duration_years;
     columns.extend([
-        Column::new(
-            "gap_depth".into(),
-            results
-                .iter()
-                .map(|r| r.numbers.gap_depth)
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "gap_width_au".into(),
-            results
-                .iter()
-                .map(|r| r.numbers.gap_width)
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "mean_multiplier_away".into(),
-            results
-                .iter()
-                .map(|r| r.numbers.multiplier_away)
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "mean_multiplier_wake".into(),
-            results
-                .iter()
-                .map(|r| r.numbers.multiplier_wake)
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "accreted_planet_msun".into(),
-            results
-                .iter()
-                .map(|r| r.accreted_planet)
-                .collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "accreted_star_msun".into(),
-            results.iter().map(|r| r.accreted_star).collect::<Vec<_>>(),
-        ),
-        Column::new(
-            "wall_time_s".into(),
-            results.iter().map(|r| r.wall_seconds).collect::<Vec<_>>(),
-        ),
+        number("gap_depth", &|r| r.numbers.gap_depth),
+        number("gap_width_au", &|r| r.numbers.gap_width),
+        number("mean_multiplier_away", &|r| r.numbers.multiplier_away),
+        number("mean_multiplier_wake", &|r| r.numbers.multiplier_wake),
+        number("dissipation_linear_away", &|r| {
+            r.numbers.dissipation_away.linear
+        }),
+        number("dissipation_quadratic_away", &|r| {
+            r.numbers.dissipation_away.quadratic
+        }),
+        number("dissipation_quadratic_unswitched_away", &|r| {
+            r.numbers.dissipation_away.quadratic_unswitched
+        }),
+        number("dissipation_linear_wake", &|r| {
+            r.numbers.dissipation_wake.linear
+        }),
+        number("dissipation_quadratic_wake", &|r| {
+            r.numbers.dissipation_wake.quadratic
+        }),
+        number("dissipation_quadratic_unswitched_wake", &|r| {
+            r.numbers.dissipation_wake.quadratic_unswitched
+        }),
+        number("accreted_planet_msun", &|r| r.accreted_planet),
+        number("accreted_star_msun", &|r| r.accreted_star),
+        number("wall_time_s", &|r| r.wall_seconds),
         Column::new(
             "particles".into(),
             vec![exp.disc.particles as u64; results.len()],
@@ -1284,16 +1362,9 @@ pub fn repro(
             "substeps".into(),
             results.iter().map(|r| r.total_substeps).collect::<Vec<_>>(),
         ),
-        Column::new(
-            "updates_per_particle_year".into(),
-            results
-                .iter()
-                .map(|r| {
-                    r.total_particle_updates as f64
-                        / (exp.disc.particles as f64 * exp.physics.duration_years)
-                })
-                .collect::<Vec<_>>(),
-        ),
+        number("updates_per_particle_year", &|r| {
+            r.total_particle_updates as f64 / year_particles
+        }),
     ]);
     let mut frame = DataFrame::new_infer_height(columns)?;
     for (k, radius) in exp.output.wake_radii.iter().enumerate() {
