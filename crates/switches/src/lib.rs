@@ -268,7 +268,7 @@ mod tests {
             ))
             .unwrap();
             let err = nested.validate().unwrap_err().to_string();
-            assert!(err.contains("linear_only"), "{err}");
+            assert!(err.contains(&format!("`base` = {base}:")), "{err}");
         }
     }
 

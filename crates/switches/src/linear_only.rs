@@ -18,13 +18,15 @@ pub struct LinearOnlyParams {
 
 impl LinearOnlyParams {
     pub fn validate(&self) -> Result<(), SphError> {
-        if matches!(
-            *self.base,
-            SwitchConfig::LinearOnly(_) | SwitchConfig::ChenNixon(_)
-        ) {
+        let wrapper = match *self.base {
+            SwitchConfig::LinearOnly(_) => Some("linear_only"),
+            SwitchConfig::ChenNixon(_) => Some("chen_nixon"),
+            _ => None,
+        };
+        if let Some(kind) = wrapper {
             return Err(SphError::InvalidParameter {
                 name: "base",
-                value: self.base.label().into(),
+                value: kind.into(),
                 allowed: "any switch kind but `linear_only` and `chen_nixon`",
             });
         }
