@@ -2,26 +2,15 @@
 use sph_core::eos::SoundSpeed;
 use sph_core::gravity::PointMass;
 use sph_core::{Particles, Simulation, SimulationConfig, Vector};
-use std::f64::consts::PI;
 use switches::SwitchConfig;
 use switches::nk::{NkParams, Perpendicularity};
 use switches::tdv::TdvParams;
 
-/// Concentric rings 8 ≤ R ≤ 12 au, spacing 0.1 au in R and (nearly) along each ring, on
-/// exact circular Keplerian orbits about 1 M_sun.
+mod common;
+
+/// Concentric rings 8 ≤ R ≤ 12 au on exact circular Keplerian orbits about 1 M_sun.
 fn kepler_lattice() -> (Vec<Vector<2>>, Vec<Vector<2>>) {
-    let (mut pos, mut vel) = (Vec::new(), Vec::new());
-    for k in 0..=40 {
-        let r = 8.0 + 0.1 * k as f64;
-        let n = (2.0 * PI * r / 0.1).round() as usize;
-        let v = (1.0 / r).sqrt();
-        for m in 0..n {
-            let phi = 2.0 * PI * m as f64 / n as f64;
-            pos.push(Vector::<2>::new(r * phi.cos(), r * phi.sin()));
-            vel.push(Vector::<2>::new(-v * phi.sin(), v * phi.cos()));
-        }
-    }
-    (pos, vel)
+    common::kepler_lattice(8.0, 41)
 }
 
 /// A square lattice patch around (10, 0) au converging on its centre: v = −k (r − r₀).

@@ -3,10 +3,11 @@
 use sph_core::checkpoint::engine_digest;
 use sph_core::eos::SoundSpeed;
 use sph_core::gravity::PointMass;
-use sph_core::{Kernel, Particles, Simulation, SimulationConfig, Vector};
-use std::f64::consts::PI;
+use sph_core::{Kernel, Particles, Simulation, SimulationConfig};
 use switches::SwitchConfig;
 use switches::linear_only::LinearOnlyParams;
+
+mod common;
 
 fn linear_only(base: SwitchConfig) -> SwitchConfig {
     SwitchConfig::LinearOnly(LinearOnlyParams {
@@ -14,20 +15,10 @@ fn linear_only(base: SwitchConfig) -> SwitchConfig {
     })
 }
 
-/// Rings 9 ≤ R ≤ 11 au, 0.1 au apart in R and along each ring, on exact circular Keplerian
-/// orbits about 1 M_sun, with AV at α, β and an isothermal c.
+/// Rings 9 ≤ R ≤ 11 au on exact circular Keplerian orbits about 1 M_sun, with AV at α, β
+/// and a uniform c.
 fn kepler_ring(switch: &SwitchConfig, alpha: f64, beta: f64) -> Simulation<2> {
-    let (mut pos, mut vel) = (Vec::new(), Vec::new());
-    for k in 0..=20 {
-        let r = 9.0 + 0.1 * k as f64;
-        let n = (2.0 * PI * r / 0.1).round() as usize;
-        let v = (1.0 / r).sqrt();
-        for m in 0..n {
-            let phi = 2.0 * PI * m as f64 / n as f64;
-            pos.push(Vector::<2>::new(r * phi.cos(), r * phi.sin()));
-            vel.push(Vector::<2>::new(-v * phi.sin(), v * phi.cos()));
-        }
-    }
+    let (pos, vel) = common::kepler_lattice(9.0, 21);
     let n = pos.len();
     let cfg = SimulationConfig {
         neighbours: 50.0,
