@@ -72,8 +72,10 @@ pub trait ViscositySwitch<const D: usize>: Send + Sync {
     }
 
     /// The form of the AV pair term this switch works with ([`crate::forces::PairForm`]):
-    /// the disc form, β following the switch, or reconstructed velocities. A form that
-    /// reconstructs must also ask for the exact gradients.
+    /// by default the multiplier scales the whole Π_ij (Eq. 2 of Cartwright & Stamatellos
+    /// 2010); a switch may ask for the disc form, the multiplier on the linear term only, or
+    /// reconstructed velocities. A form that reconstructs must also ask for the exact
+    /// gradients.
     fn pair_form(&self) -> crate::forces::PairForm {
         crate::forces::PairForm::default()
     }
