@@ -1,0 +1,125 @@
+//! The block schedule: integer ticks, power-of-two levels, the desired step of a particle
+//! and the level it gets.
+
+use super::{Simulation, SimulationConfig, TimeStepping, stats::Criterion};
+use crate::Vector;
+use crate::error::SphError;
+use std::f64::consts::PI;
+
+/// A particle's desired step and the criterion that set it: the smallest of
+/// C_cour h/v_sig, C_acc sqrt(h/|a|) (if a ≠ 0), f_orb 2π/Ω (if the point masses pull,
+/// Ω² = Σ G M/(d² + ε²)^{3/2}) and dt_max, ties going to the first.
+pub(super) fn desired_step<const D: usize>(
+    cfg: &SimulationConfig,
+    smoothing_length: f64,
+    acceleration: &Vector<D>,
+    signal_speed: f64,
+    omega_squared: f64,
+) -> (f64, Criterion) {
+    let h = smoothing_length;
+    let mut best = (
+        cfg.courant * h / signal_speed.max(1e-300),
+        Criterion::Courant,
+    );
+    let a = acceleration.norm();
+    if a > 0.0 {
+        let dt = cfg.acceleration_factor * (h / a).sqrt();
+        if dt < best.0 {
+            best = (dt, Criterion::Acceleration);
+        }
+    }
+    if omega_squared > 0.0 {
+        let dt = cfg.orbit_fraction * 2.0 * PI / omega_squared.sqrt();
+        if dt < best.0 {
+            best = (dt, Criterion::OrbitFraction);
+        }
+    }
+    if cfg.dt_max < best.0 {
+        best = (cfg.dt_max, Criterion::DtMax);
+    }
+    best
+}
+
+impl<const D: usize> Simulation<D> {
+    pub(super) fn tick_length(&self) -> f64 {
+        self.config.dt_max / (1u64 << self.config.max_levels) as f64
+    }
+
+    pub(super) fn step_ticks(&self, level: u32) -> u64 {
+        1u64 << (self.config.max_levels - level)
+    }
+
+    /// The block level for a desired step `want` of something now on level `current`: the
+    /// smallest l with dt_max / 2^l <= want (at most max_levels), and, after the first
+    /// step, a larger step only where the clock is aligned to it.
+    pub(super) fn level_for(&self, want: f64, current: u32, initial: bool) -> u32 {
+        let mut l =
+            ((self.config.dt_max / want).log2().ceil().max(0.0) as u32).min(self.config.max_levels);
+        if !initial {
+            while l < current && !self.tick.is_multiple_of(self.step_ticks(l)) {
+                l += 1;
+            }
+        }
+        l
+    }
+
+    /// Chooses new levels for `active` from their desired steps.
+    pub(super) fn assign_levels(
+        &mut self,
+        active: &[u32],
+        dt: &[f64],
+        initial: bool,
+    ) -> Result<(), SphError> {
+        let max_l = self.config.max_levels;
+        let dt_min = self.config.dt_max / (1u64 << max_l) as f64;
+        // Each particle's level without the limits (alignment, global steps), to count
+        // the steps they shortened.
+        let mut natural = Vec::with_capacity(active.len());
+        for (k, &i) in active.iter().enumerate() {
+            let i = i as usize;
+            let want = dt[k];
+            if want < dt_min {
+                let p = &self.particles;
+                return Err(SphError::TimeStepTooSmall {
+                    particle: i,
+                    dt: want,
+                    dt_min,
+                    state: format!(
+                        "id {}, |r| = {:.4e}, h = {:.4e}, |v| = {:.4e}, |a| = {:.4e}, v_sig = {:.4e}, {} neighbours in 2h (code units)",
+                        p.id[i],
+                        p.position[i].norm(),
+                        p.smoothing_length[i],
+                        p.velocity[i].norm(),
+                        p.acceleration[i].norm(),
+                        p.signal_speed[i],
+                        p.neighbour_count[i]
+                    ),
+                });
+            }
+            let unheld = self.level_for(want, self.level[i], true);
+            self.level[i] = self.level_for(want, self.level[i], initial);
+            natural.push(unheld);
+        }
+        if self.config.stepping == TimeStepping::Global {
+            let bodies = self.bodies.iter().flatten().map(|b| b.level);
+            let deepest = self.level.iter().copied().chain(bodies).max().unwrap_or(0);
+            self.level.iter_mut().for_each(|l| *l = deepest);
+            for b in self.bodies.iter_mut().flatten() {
+                b.level = deepest;
+            }
+        }
+        let held = active
+            .iter()
+            .zip(&natural)
+            .filter(|&(&i, &unheld)| self.level[i as usize] > unheld)
+            .count();
+        self.stats.step_criteria.held_by_level_limits += held as u64;
+        Ok(())
+    }
+
+    pub(super) fn open_kick(&mut self, i: usize) {
+        let dt = self.step_ticks(self.level[i]) as f64 * self.tick_length();
+        self.velocity_half[i] =
+            self.particles.velocity[i] + self.particles.acceleration[i] * (0.5 * dt);
+    }
+}
