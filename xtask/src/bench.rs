@@ -9,9 +9,78 @@ use sph_core::gravity::PointMass;
 use sph_core::{Particles, Simulation, SimulationConfig, TimeStepping, Vector, units};
 use std::time::Instant;
 
+/// Where the point masses' pull is integrated (`sph_core::PointMassForces`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Forces {
+    InStep,
+    Substepped,
+}
+
+impl From<Forces> for sph_core::PointMassForces {
+    fn from(f: Forces) -> Self {
+        match f {
+            Forces::InStep => Self::InStep,
+            Forces::Substepped => Self::Substepped,
+        }
+    }
+}
+
+/// The Courant condition's signal speed (`sph_core::CourantSignal`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Signal {
+    Monaghan,
+    Phantom,
+}
+
+impl From<Signal> for sph_core::CourantSignal {
+    fn from(s: Signal) -> Self {
+        match s {
+            Signal::Monaghan => Self::Monaghan,
+            Signal::Phantom => Self::Phantom,
+        }
+    }
+}
+
+/// The step scheme every case runs with.
+#[derive(Debug, Clone, Copy)]
+pub struct Scheme {
+    pub forces: sph_core::PointMassForces,
+    pub signal: sph_core::CourantSignal,
+}
+
+impl Scheme {
+    /// `cfg` with this scheme.
+    fn apply(&self, cfg: SimulationConfig) -> SimulationConfig {
+        SimulationConfig {
+            point_mass_forces: self.forces,
+            courant_signal: self.signal,
+            ..cfg
+        }
+    }
+
+    fn label(&self) -> String {
+        format!(
+            "point-mass forces {:?}, Courant signal {:?}",
+            self.forces, self.signal
+        )
+    }
+}
+
+/// How a case runs.
+#[derive(Debug, Clone, Copy)]
+pub struct Options {
+    /// Fewer particles and steps.
+    pub quick: bool,
+    /// Compare our tree with kiddo's first.
+    pub compare: bool,
+    pub scheme: Scheme,
+}
+
 /// One timed run of a bench case.
 struct Timing {
     wall: f64,
+    /// Simulated years.
+    years: f64,
     updates_per_second: f64,
     interactions_per_second: f64,
     digest: u64,
@@ -39,23 +108,27 @@ fn report<const D: usize>(
         .map(|&c| c as f64)
         .sum::<f64>()
         / n as f64;
+    let substeps = (after.substeps - before.substeps) as f64;
+    let years = units::code_to_years(blocks as f64 * sim.config().dt_max);
+    let pm_substeps = after.point_mass_substeps - before.point_mass_substeps;
     println!(
-        "{name}: N = {n}, D = {D}, neighbours ≈ {mean_neigh:.1}, threads = {}, substeps = {}, particle updates = {updates:.0}, wall = {wall:.2} s",
+        "{name}: time to solution {:.3} s per simulated year ({years} yr in {wall:.2} s)",
+        wall / years
+    );
+    println!(
+        "    N = {n}, D = {D}, neighbours ≈ {mean_neigh:.1}, threads = {}, substeps = {}, particle updates = {updates:.0}, point-mass substeps = {pm_substeps}",
         rayon::current_num_threads(),
         after.substeps - before.substeps
     );
-    let substeps = (after.substeps - before.substeps) as f64;
-    let years = units::code_to_years(blocks as f64 * sim.config().dt_max);
     println!(
         "    {:.3e} particle updates/s, {:.3e} neighbour interactions/s (force-loop pairs; density and gradient loops visit as many again)",
         updates / wall,
         inter / wall
     );
     println!(
-        "    mean active fraction {:.4}, {:.4e} updates per particle per year, time to solution {:.3} s per simulated year",
+        "    mean active fraction {:.4}, {:.4e} updates per particle per year",
         updates / (substeps * n as f64),
         updates / (n as f64 * years),
-        wall / years
     );
     let ph = after.phase_seconds;
     println!(
@@ -82,6 +155,7 @@ fn report<const D: usize>(
     println!("    state digest {digest:016x} (equal digests: bit-identical runs)");
     Ok(Timing {
         wall,
+        years,
         updates_per_second: updates / wall,
         interactions_per_second: inter / wall,
         digest,
@@ -98,8 +172,9 @@ fn summarise(name: &str, mut timings: Vec<Timing>) -> anyhow::Result<()> {
     let median = &timings[(timings.len() - 1) / 2];
     let (fastest, slowest) = (&timings[0], &timings[timings.len() - 1]);
     println!(
-        "{name}, median of {} runs: {:.3e} particle updates/s, {:.3e} neighbour interactions/s, wall = {:.2} s (runs: {:.3e} to {:.3e} updates/s; same digest)",
+        "{name}, median of {} runs: time to solution {:.3} s per simulated year, {:.3e} particle updates/s, {:.3e} neighbour interactions/s, wall = {:.2} s (runs: {:.3e} to {:.3e} updates/s; same digest)",
         timings.len(),
+        median.wall / median.years,
         median.updates_per_second,
         median.interactions_per_second,
         median.wall,
@@ -119,16 +194,17 @@ pub fn switch_of_kind(kind: &str) -> anyhow::Result<switches::SwitchConfig> {
     Ok(switch)
 }
 
-fn ring_2d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
-    ring_2d_with(quick, compare, None)
+fn ring_2d(o: Options) -> anyhow::Result<Timing> {
+    ring_2d_with(o, None)
 }
 
 /// The 2D ring, with `switch` (none if `None`).
-fn ring_2d_with(
-    quick: bool,
-    compare: bool,
-    switch: Option<&switches::SwitchConfig>,
-) -> anyhow::Result<Timing> {
+fn ring_2d_with(o: Options, switch: Option<&switches::SwitchConfig>) -> anyhow::Result<Timing> {
+    let Options {
+        quick,
+        compare,
+        scheme,
+    } = o;
     let n = if quick { 10_000 } else { 80_000 };
     let ic = RingSetup {
         particles: n,
@@ -151,15 +227,16 @@ fn ring_2d_with(
         stepping: TimeStepping::Global,
         dt_max: units::years_to_code(1.0),
         max_levels: 14,
-        ..Default::default()
+        ..scheme.apply(SimulationConfig::default())
     };
     let av = match switch {
         Some(s) => s.build::<2>(cfg.alpha)?,
         None => Box::new(sph_core::switch::NoSwitch),
     };
     let name = format!(
-        "2D ring, global steps, AV on, switch {}",
-        switch.map_or("none", |s| s.label())
+        "2D ring, global steps, AV on, switch {}, {}",
+        switch.map_or("none", |s| s.label()),
+        scheme.label()
     );
     let mut sim = Simulation::new(p, vec![PointMass::star(1.0)], cfg, av)?;
     if compare {
@@ -183,7 +260,12 @@ struct Disc3d {
     criteria: (f64, f64, f64),
 }
 
-fn disc_3d_run(disc: &Disc3d, quick: bool, compare: bool) -> anyhow::Result<Timing> {
+fn disc_3d_run(disc: &Disc3d, o: Options) -> anyhow::Result<Timing> {
+    let Options {
+        quick,
+        compare,
+        scheme,
+    } = o;
     let n = if quick { 10_000 } else { 80_000 };
     let (r_in, r_out) = (5.0, 15.0);
     let mut rng = Rng::new(3);
@@ -226,7 +308,7 @@ fn disc_3d_run(disc: &Disc3d, quick: bool, compare: bool) -> anyhow::Result<Timi
         courant,
         acceleration_factor,
         orbit_fraction,
-        ..Default::default()
+        ..scheme.apply(SimulationConfig::default())
     };
     let mut sim = Simulation::new(
         p,
@@ -238,14 +320,18 @@ fn disc_3d_run(disc: &Disc3d, quick: bool, compare: bool) -> anyhow::Result<Timi
         compare_trees("3D disc", &sim);
     }
     let blocks = (0.2 / disc.dt_max_orbits).round() as usize;
-    report(disc.name, &mut sim, blocks)
+    report(
+        &format!("{}, {}", disc.name, scheme.label()),
+        &mut sim,
+        blocks,
+    )
 }
 
 /// Our defaults: C_cour = 0.3 on h over max_j [c_i + c_j − 3 min(0, v_ij·r̂_ij)],
 /// C_acc = 0.3, 1/200 of the local orbit.
 const OUR_CRITERIA: (f64, f64, f64) = (0.3, 0.3, 1.0 / 200.0);
 
-fn disc_3d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
+fn disc_3d(o: Options) -> anyhow::Result<Timing> {
     let disc = Disc3d {
         name: "3D disc, block steps, 0.2 orbit at 10 au",
         smoothed_inner_edge: false,
@@ -253,12 +339,12 @@ fn disc_3d(quick: bool, compare: bool) -> anyhow::Result<Timing> {
         dt_max_orbits: 0.2,
         criteria: OUR_CRITERIA,
     };
-    disc_3d_run(&disc, quick, compare)
+    disc_3d_run(&disc, o)
 }
 
 /// The disc of Phantom's disc setup as `shared/notes/peers.md` ran it (Σ with the smoothed
 /// inner edge, c ∝ R^-1/4, dtmax 0.1 orbit at 10 au), with our time-step criteria.
-fn disc_3d_phantom(quick: bool, _compare: bool) -> anyhow::Result<Timing> {
+fn disc_3d_phantom(o: Options) -> anyhow::Result<Timing> {
     let disc = Disc3d {
         name: "3D disc as Phantom's setup, our step criteria, 0.2 orbit at 10 au (Phantom: 2 584 040 updates)",
         smoothed_inner_edge: true,
@@ -266,14 +352,20 @@ fn disc_3d_phantom(quick: bool, _compare: bool) -> anyhow::Result<Timing> {
         dt_max_orbits: 0.1,
         criteria: OUR_CRITERIA,
     };
-    disc_3d_run(&disc, quick, false)
+    disc_3d_run(
+        &disc,
+        Options {
+            compare: false,
+            ..o
+        },
+    )
 }
 
 /// The same disc with Phantom's criteria as far as ours can express them: its Courant step
 /// C_cour h / max(v_sig, c_i) with v_sig ≈ α c_i + β |v_ij·r̂_ij| is 0.3 h/c in a quiet
 /// disc, and ours, on a signal speed near 2c there, takes C_cour = 0.6 to match; its force
 /// criterion C_force = 0.25; no orbit-fraction criterion (1/2 orbit, never the smallest).
-fn disc_3d_phantom_steps(quick: bool, _compare: bool) -> anyhow::Result<Timing> {
+fn disc_3d_phantom_steps(o: Options) -> anyhow::Result<Timing> {
     let disc = Disc3d {
         name: "3D disc as Phantom's setup, Phantom's step criteria (C_cour 0.6 on our v_sig, C_acc 0.25, no orbit fraction), 0.2 orbit",
         smoothed_inner_edge: true,
@@ -281,19 +373,28 @@ fn disc_3d_phantom_steps(quick: bool, _compare: bool) -> anyhow::Result<Timing> 
         dt_max_orbits: 0.1,
         criteria: (0.6, 0.25, 0.5),
     };
-    disc_3d_run(&disc, quick, false)
+    disc_3d_run(
+        &disc,
+        Options {
+            compare: false,
+            ..o
+        },
+    )
 }
 
 /// The disc of `experiments/fig5.toml` (its physics and numerics, the B case) at 200 000
 /// particles, block steps from its initial state: the regime every disc run lives in,
 /// with a few per cent of the particles active in a substep.
-fn planet_2d(quick: bool, _compare: bool) -> anyhow::Result<Timing> {
+fn planet_2d(o: Options) -> anyhow::Result<Timing> {
+    let Options { quick, scheme, .. } = o;
     use repro::planet_disc::PlanetExperiment;
     let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/fig5.toml");
     let text =
         std::fs::read_to_string(&file).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
     let mut exp = PlanetExperiment::parse(&text, &file)?;
     exp.disc.particles = if quick { 20_000 } else { 200_000 };
+    exp.numerics.point_mass_forces = scheme.forces;
+    exp.numerics.courant_signal = scheme.signal;
     let case = exp
         .cases
         .iter()
@@ -310,7 +411,10 @@ fn planet_2d(quick: bool, _compare: bool) -> anyhow::Result<Timing> {
     )?;
     let blocks = (if quick { 1.0 } else { 2.0 } / exp.numerics.sample_interval_years).round();
     report(
-        &format!("2D planet disc (fig5.toml, B), block steps, {blocks} yr"),
+        &format!(
+            "2D planet disc (fig5.toml, B), block steps, {blocks} yr, {}",
+            scheme.label()
+        ),
         &mut sim,
         blocks as usize,
     )
@@ -410,7 +514,7 @@ pub enum Case {
 /// comparison only on the first); with more than one run, a case ends with the median.
 pub fn run(
     threads: Option<usize>,
-    quick: bool,
+    options: Options,
     case: Option<Case>,
     repeat: usize,
     switch: Option<switches::SwitchConfig>,
@@ -423,7 +527,7 @@ pub fn run(
         let name = format!("2D ring, switch {}", s.label());
         return repro::runner::with_threads(threads, || -> anyhow::Result<()> {
             let timings = (0..repeat)
-                .map(|_| ring_2d_with(quick, false, Some(s)))
+                .map(|_| ring_2d_with(options, Some(s)))
                 .collect::<anyhow::Result<Vec<_>>>()?;
             if repeat > 1 {
                 summarise(&name, timings)?;
@@ -431,7 +535,7 @@ pub fn run(
             Ok(())
         })?;
     }
-    type CaseRun = fn(bool, bool) -> anyhow::Result<Timing>;
+    type CaseRun = fn(Options) -> anyhow::Result<Timing>;
     let cases: [(Case, &str, CaseRun); 5] = [
         (Case::Ring2d, "2D ring", ring_2d),
         (Case::Disc3d, "3D disc", disc_3d),
@@ -449,7 +553,12 @@ pub fn run(
                 continue;
             }
             let timings = (0..repeat)
-                .map(|k| run_case(quick, k == 0))
+                .map(|k| {
+                    run_case(Options {
+                        compare: k == 0,
+                        ..options
+                    })
+                })
                 .collect::<anyhow::Result<Vec<_>>>()?;
             if repeat > 1 {
                 summarise(name, timings)?;

@@ -115,6 +115,13 @@ enum Command {
         /// cost per update of the methods.
         #[arg(long)]
         switch: Option<String>,
+        /// Where the point masses' pull is integrated (default: in-step, the experiment
+        /// files' default, whose state digests `results/bench.txt` holds; substepped: RESPA).
+        #[arg(long, value_enum, default_value_t = bench::Forces::InStep)]
+        point_mass_forces: bench::Forces,
+        /// The Courant condition's signal speed (default: monaghan, ≈ 2c; phantom, ≈ c).
+        #[arg(long, value_enum, default_value_t = bench::Signal::Monaghan)]
+        courant_signal: bench::Signal,
     },
 }
 
@@ -404,11 +411,20 @@ fn run() -> anyhow::Result<()> {
             case,
             repeat,
             switch,
+            point_mass_forces,
+            courant_signal,
         } => {
             let switch = switch.map(|k| bench::switch_of_kind(&k)).transpose()?;
             bench::run(
                 threads.map(|t| t as usize),
-                quick,
+                bench::Options {
+                    quick,
+                    compare: false,
+                    scheme: bench::Scheme {
+                        forces: point_mass_forces.into(),
+                        signal: courant_signal.into(),
+                    },
+                },
                 case,
                 repeat as usize,
                 switch,

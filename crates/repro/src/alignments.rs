@@ -183,6 +183,7 @@ fn read_finished(
         let stats = StepStats {
             substeps: timing.substeps,
             particle_updates: timing.particle_updates,
+            point_mass_substeps: timing.point_mass_substeps,
             interactions: timing.interactions,
             av_dissipated: f64::NAN,
             phase_seconds: PhaseSeconds::from_array(timing.phase_seconds),

@@ -246,6 +246,16 @@ pub struct Numerics {
     /// Synchronisation and sampling interval (years); also the longest time step.
     pub sample_interval_years: f64,
     pub h_tolerance: f64,
+    /// Where the star's and planet's pull is integrated: `"in_step"` (the default: in the
+    /// SPH step's own kicks, every criterion on the total acceleration; the scheme of every
+    /// committed result) or `"substepped"` (kick-drift-kick substeps inside each SPH step,
+    /// RESPA; the SPH step sees the SPH acceleration only).
+    #[serde(default)]
+    pub point_mass_forces: sph_core::PointMassForces,
+    /// The Courant condition's signal speed: `"monaghan"` (the default, ≈ 2c) or
+    /// `"phantom"` (c_i + β max approach speed, ≈ c).
+    #[serde(default)]
+    pub courant_signal: sph_core::CourantSignal,
 }
 
 impl Numerics {
@@ -297,6 +307,8 @@ impl Numerics {
             dt_max: sph_core::units::years_to_code(self.sample_interval_years),
             max_levels: self.max_levels,
             stepping: self.stepping,
+            point_mass_forces: self.point_mass_forces,
+            courant_signal: self.courant_signal,
             h_tolerance: self.h_tolerance,
             // The paper's discs live in open space.
             periodic_box: None,

@@ -263,6 +263,10 @@ pub struct CaseTiming {
     pub wall_seconds: f64,
     pub substeps: u64,
     pub particle_updates: u64,
+    /// Particle substeps of the point masses' pull (`sph_core::StepStats`; 0 without
+    /// substeps).
+    #[serde(default)]
+    pub point_mass_substeps: u64,
     pub interactions: u64,
     pub particle_updates_per_second: f64,
     /// Wall seconds per engine phase: drift+predict, tree, density, neighbour lists,

@@ -29,9 +29,10 @@ use thiserror::Error;
 
 const MAGIC: &[u8; 8] = b"SPHAVCK1";
 /// Version 2 added the integrated bodies' state, version 3 the code digest, version 4 the
-/// time-step criterion counts, version 5 the checksum; files of versions 1 to 4 are still
-/// read.
-const VERSION: u32 = 5;
+/// time-step criterion counts, version 5 the checksum, version 6 the state of substepped
+/// point-mass forces (each particle's substep level, SPH acceleration and pull, and the
+/// substep count); files of versions 1 to 5 are still read.
+const VERSION: u32 = 6;
 
 /// The first version whose files end with a CRC-32 (IEEE) of every byte before it.
 const FIRST_CHECKSUMMED: u32 = 5;
@@ -41,7 +42,8 @@ const FIRST_CHECKSUMMED: u32 = 5;
 pub struct CheckpointKey<'a> {
     /// The run's parameters as the caller spells them (e.g. the experiment's text).
     pub parameters: &'a str,
-    /// The arithmetic of the code: [`engine_digest`] for the run's kernel and switch.
+    /// The arithmetic of the code: [`engine_digest`] for the run's kernel, step scheme and
+    /// switch.
     pub code: u64,
 }
 
@@ -75,15 +77,16 @@ pub fn state_digest<const D: usize>(sim: &Simulation<D>) -> u64 {
     hash
 }
 
-/// The arithmetic of this build of the engine with `kernel` and `switch`: the
-/// [`state_digest`] after a small fixed run that goes through every phase of a step (400 particles
+/// The arithmetic of this build of the engine with `switch` and the kernel and step scheme of
+/// `run` (its `kernel`, `point_mass_forces` and `courant_signal`; nothing else of it is read):
+/// the [`state_digest`] after a small fixed run that goes through every phase of a step (400 particles
 /// in 2D, 512 in 3D, on a jittered lattice in the unit box with shear and random
 /// velocities, a locally isothermal sound speed, pressure and AV on, a softened body in the
 /// middle that feels the gas, block steps, two blocks, the particles renumbered at each). A
 /// change that alters any sum's order or rounding on these paths changes it; it costs
 /// milliseconds.
 pub fn engine_digest<const D: usize>(
-    kernel: crate::Kernel,
+    run: &SimulationConfig,
     switch: Box<dyn ViscositySwitch<D>>,
 ) -> Result<u64, crate::SphError> {
     let side: usize = if D == 3 { 8 } else { 20 };
@@ -115,7 +118,9 @@ pub fn engine_digest<const D: usize>(
     let particles =
         crate::Particles::new(position, velocity, vec![1.0 / count as f64; count], 0.1)?;
     let config = SimulationConfig {
-        kernel,
+        kernel: run.kernel,
+        point_mass_forces: run.point_mass_forces,
+        courant_signal: run.courant_signal,
         neighbours: if D == 3 { 40.0 } else { 20.0 },
         pressure: true,
         // Locally isothermal, so that the power-law path is covered too (the uniform one
@@ -352,6 +357,16 @@ impl<const D: usize> Simulation<D> {
         order.iter().for_each(|&v| e.u32(v));
         e.u64(links.len() as u64);
         links.iter().flatten().for_each(|&v| e.u32(v));
+        // Substepped point-mass forces: 1 and their state, else 0.
+        if self.substep_level.is_empty() {
+            e.u32(0);
+        } else {
+            e.u32(1);
+            e.u64(s.point_mass_substeps);
+            self.substep_level.iter().for_each(|&v| e.u32(v));
+            e.vectors(&self.hydro_acceleration);
+            e.vectors(&self.external_acceleration);
+        }
         e.0.extend_from_slice(MAGIC);
         let checksum = crc32fast::hash(&e.0);
         e.u32(checksum);
@@ -543,6 +558,38 @@ impl<const D: usize> Simulation<D> {
                 .chunks_exact(4)
                 .map(|c| [c[0], c[1], c[2], c[3]])
                 .collect();
+            let substepped = version >= 6 && d.u32()? == 1;
+            let wanted = config.point_mass_forces == crate::integrator::PointMassForces::Substepped;
+            if substepped != wanted {
+                return Err(format!(
+                    "the point masses' pull is {} in the file and {} in the configuration",
+                    if substepped {
+                        "substepped"
+                    } else {
+                        "in the SPH step"
+                    },
+                    if wanted {
+                        "substepped"
+                    } else {
+                        "in the SPH step"
+                    },
+                ));
+            }
+            let (mut substep_level, mut hydro_acceleration, mut external_acceleration) =
+                (Vec::new(), Vec::new(), Vec::new());
+            if substepped {
+                stats.point_mass_substeps = d.u64()?;
+                substep_level = d.u32s(n)?;
+                if substep_level
+                    .iter()
+                    .zip(&level)
+                    .any(|(&s, &l)| s > config.max_levels || s < l)
+                {
+                    return Err("a substep level exceeds max_levels or is below its level".into());
+                }
+                hydro_acceleration = d.vectors(n)?;
+                external_acceleration = d.vectors(n)?;
+            }
             if d.take(8)? != MAGIC {
                 return Err("missing end marker".into());
             }
@@ -582,6 +629,9 @@ impl<const D: usize> Simulation<D> {
                 accreted,
                 bodies,
                 domain,
+                substep_level,
+                hydro_acceleration,
+                external_acceleration,
             })
         })()
         .map_err(bad)?;

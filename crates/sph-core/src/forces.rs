@@ -96,6 +96,9 @@ pub struct HydroForce<const D: usize> {
     pub av_heating: f64,
     /// max_j [c_i + c_j − 3 min(0, v_ij·r̂_ij)] (Monaghan 1997), for the Courant condition.
     pub signal_speed: f64,
+    /// max(0, max_j (−v_ij·r̂_ij)): the fastest approach of a neighbour, for Phantom's
+    /// signal speed c_i + β (this) ([`crate::integrator::CourantSignal::Phantom`]).
+    pub approach_speed: f64,
 }
 
 /// Neighbours per batch of pair terms.
@@ -207,6 +210,8 @@ struct PairBatch<const D: usize> {
     /// The largest c_i + c_j − 3 min(0, v_ij·r̂_ij) so far of the pairs in each slot
     /// (−∞ before the first).
     signal_speed: [f64; BATCH],
+    /// The largest −v_ij·r̂_ij so far of the pairs in each slot (0 before the first).
+    approach_speed: [f64; BATCH],
 }
 
 impl<const D: usize> PairBatch<D> {
@@ -231,6 +236,7 @@ impl<const D: usize> PairBatch<D> {
             coefficient: [0.0; BATCH],
             heating: [0.0; BATCH],
             signal_speed: [f64::NEG_INFINITY; BATCH],
+            approach_speed: [0.0; BATCH],
         }
     }
 }
@@ -350,6 +356,8 @@ fn hydro_force_batched<const D: usize, const GENERAL: bool>(
             // NaN, and a NaN signal is skipped either way.)
             let higher = (k < len) & (r2 != 0.0) & (signal > b.signal_speed[k]);
             b.signal_speed[k] = select(higher, signal, b.signal_speed[k]);
+            let faster = (k < len) & (r2 != 0.0) & (-approach > b.approach_speed[k]);
+            b.approach_speed[k] = select(faster, -approach, b.approach_speed[k]);
         }
         // 3. The sums, in list order. (Adding the +0 heating of a pair without AV leaves
         // the sum as it was: it starts at +0 and never becomes −0.)
@@ -367,6 +375,7 @@ fn hydro_force_batched<const D: usize, const GENERAL: bool>(
         acceleration: acc,
         av_heating: heat,
         signal_speed: b.signal_speed.iter().fold(2.0 * ci, |v, &s| v.max(s)),
+        approach_speed: b.approach_speed.iter().fold(0.0, |v, &s| v.max(s)),
     }
 }
 
@@ -500,6 +509,7 @@ mod tests {
         let (pi_term, fi) = (view.factors[i].pressure_term, p.av_multiplier[i]);
         let kernel_i = ScaledKernel::<D>::with_inverse_h(kernel, view.factors[i].inverse_h);
         let (mut acc, mut heat, mut vsig) = (Vector::<D>::zeros(), 0.0, 2.0 * ci);
+        let mut fastest_approach: f64 = 0.0;
         for &jj in neighbours {
             let j = jj as usize;
             let rij = domain.separation(&xi, &p.position[j]);
@@ -516,6 +526,7 @@ mod tests {
             let vr = (vi - velocity[j]).dot(&rij);
             let approach = vr * inv_r;
             vsig = vsig.max(ci + fj.sound_speed - 3.0 * approach.min(0.0));
+            fastest_approach = fastest_approach.max(-approach);
             let vr_av = match visc.form.reconstruction {
                 Some(rec) => vr - reconstruction_correction(&rec, view, i, j, &rij),
                 None => vr,
@@ -544,6 +555,7 @@ mod tests {
             acceleration: acc,
             av_heating: heat,
             signal_speed: vsig,
+            approach_speed: fastest_approach,
         }
     }
 
@@ -605,6 +617,7 @@ mod tests {
         }
         assert_eq!(a.av_heating.to_bits(), b.av_heating.to_bits());
         assert_eq!(a.signal_speed.to_bits(), b.signal_speed.to_bits());
+        assert_eq!(a.approach_speed.to_bits(), b.approach_speed.to_bits());
     }
 
     fn batched_equals_plain<const D: usize>() {

@@ -28,7 +28,8 @@ pub mod units;
 
 pub use error::SphError;
 pub use integrator::{
-    PhaseSeconds, Simulation, SimulationConfig, StepCriteria, StepStats, TimeStepping,
+    CourantSignal, PhaseSeconds, PointMassForces, Simulation, SimulationConfig, StepCriteria,
+    StepStats, TimeStepping,
 };
 pub use kernel::Kernel;
 pub use particles::Particles;

@@ -6,7 +6,9 @@ use sph_core::checkpoint::CheckpointKey;
 use sph_core::eos::SoundSpeed;
 use sph_core::gravity::{Motion, PointMass};
 use sph_core::switch::NoSwitch;
-use sph_core::{Particles, Simulation, SimulationConfig, SphError, TimeStepping, Vector};
+use sph_core::{
+    Particles, PointMassForces, Simulation, SimulationConfig, SphError, TimeStepping, Vector,
+};
 use std::f64::consts::PI;
 
 fn body(mass: f64, softening: f64, x: [f64; 2], v: [f64; 2], feels_gas: bool) -> PointMass {
@@ -144,6 +146,10 @@ fn gas_and_bodies(
         dt_max: 0.02,
         max_levels: 12,
         stepping,
+        // The pull in the SPH kicks, where global steps kick every pull with its reaction
+        // (with substeps the gas takes the bodies' pull at its own substeps, while a body
+        // samples the gas at its own steps, as in block steps).
+        point_mass_forces: PointMassForces::InStep,
         ..Default::default()
     };
     let mut sink = body(0.05, 0.03, [0.35, 0.5], [0.0, 0.2], true);
@@ -198,6 +204,8 @@ fn an_integrated_body_accretes_with_mass_and_momentum_conserved() {
         dt_max: 1.0,
         max_levels: 12,
         stepping: TimeStepping::Global,
+        // Exact exchange needs every pull kicked with its reaction (see `gas_and_bodies`).
+        point_mass_forces: PointMassForces::InStep,
         ..Default::default()
     };
     let mut star = body(1.0, 0.0, [0.0, 0.0], [0.0, 0.0], true);

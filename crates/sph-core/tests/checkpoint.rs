@@ -257,6 +257,11 @@ fn a_damaged_checkpoint_is_refused() {
 #[test]
 fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     let (p, cfg, masses) = disc();
+    // Files of that version come from runs with the pull in the SPH step.
+    let cfg = SimulationConfig {
+        point_mass_forces: sph_core::PointMassForces::InStep,
+        ..cfg
+    };
     let mut sim =
         Simulation::new(p, masses.clone(), cfg.clone(), Box::new(Memory::default())).unwrap();
     sim.advance_block().unwrap();
@@ -265,10 +270,17 @@ fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     let path = dir.join("run.ckpt");
     sim.write_checkpoint(&path, &key("disc", 7)).unwrap();
     let mut bytes = std::fs::read(&path).unwrap();
-    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 5);
+    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 6);
     bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
-    // Version 5's checksum goes too.
+    // Version 5's checksum goes too, and version 6's substep flag (0: this run puts the
+    // pull in the SPH step, as every run did then) before the end marker.
     bytes.truncate(bytes.len() - 4);
+    let flag = bytes.len() - 8 - 4;
+    assert_eq!(
+        u32::from_le_bytes(bytes[flag..flag + 4].try_into().unwrap()),
+        0
+    );
+    bytes.drain(flag..flag + 4);
     let at = 8 + 4 + 4 + 8 + 8 + "disc".len();
     assert_eq!(u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()), 7);
     bytes.drain(at..at + 8);
@@ -302,29 +314,108 @@ fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     assert_same(&sim, &resumed);
 }
 
-/// The engine digest is a property of the code: the same for the same kernel and switch
-/// (computed twice, on one thread and on two), different for another kernel or switch (the
-/// runs take other paths).
+/// The engine digest is a property of the code: the same for the same kernel, step scheme and
+/// switch (computed twice, on one thread and on two), different for another kernel, switch,
+/// point-mass scheme or Courant signal speed (the runs take other paths).
 #[test]
-fn the_engine_digest_repeats_and_tells_kernels_and_switches_apart() {
-    use sph_core::Kernel;
+fn the_engine_digest_repeats_and_tells_kernels_schemes_and_switches_apart() {
     use sph_core::switch::NoSwitch;
-    let a = engine_digest::<2>(Kernel::CubicSpline, Box::new(NoSwitch)).unwrap();
+    use sph_core::{CourantSignal, Kernel, PointMassForces};
+    let run = |kernel: Kernel| SimulationConfig {
+        kernel,
+        ..Default::default()
+    };
+    let a = engine_digest::<2>(&run(Kernel::CubicSpline), Box::new(NoSwitch)).unwrap();
     let on = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
             .unwrap()
-            .install(|| engine_digest::<2>(Kernel::CubicSpline, Box::new(NoSwitch)).unwrap())
+            .install(|| engine_digest::<2>(&run(Kernel::CubicSpline), Box::new(NoSwitch)).unwrap())
     };
     let (b, c) = (on(1), on(2));
-    let wendland = engine_digest::<2>(Kernel::WendlandC2, Box::new(NoSwitch)).unwrap();
-    let memory = engine_digest::<2>(Kernel::CubicSpline, Box::new(Memory::default())).unwrap();
-    let three = engine_digest::<3>(Kernel::CubicSpline, Box::new(NoSwitch)).unwrap();
-    eprintln!("{a:016x} {wendland:016x} {memory:016x} {three:016x}");
+    let digest = |cfg: SimulationConfig| engine_digest::<2>(&cfg, Box::new(NoSwitch)).unwrap();
+    let wendland = digest(run(Kernel::WendlandC2));
+    let memory =
+        engine_digest::<2>(&run(Kernel::CubicSpline), Box::new(Memory::default())).unwrap();
+    let three = engine_digest::<3>(&run(Kernel::CubicSpline), Box::new(NoSwitch)).unwrap();
+    let substepped = digest(SimulationConfig {
+        point_mass_forces: PointMassForces::Substepped,
+        ..run(Kernel::CubicSpline)
+    });
+    let phantom = digest(SimulationConfig {
+        courant_signal: CourantSignal::Phantom,
+        ..run(Kernel::CubicSpline)
+    });
+    eprintln!(
+        "{a:016x} {wendland:016x} {memory:016x} {three:016x} {substepped:016x} {phantom:016x}"
+    );
     assert_eq!(a, b);
     assert_eq!(a, c);
-    assert_ne!(a, wendland);
-    assert_ne!(a, memory);
-    assert_ne!(a, three);
+    for other in [wendland, memory, three, substepped, phantom] {
+        assert_ne!(a, other);
+    }
+}
+
+/// With the pull substepped, the checkpoint carries each particle's substep level, SPH
+/// acceleration and pull: the resumed run is bit-identical to the uninterrupted one
+/// (accretion at substeps included), and a configuration that puts the pull in the SPH step
+/// refuses the file with a reason.
+#[test]
+fn a_resumed_substepped_run_is_bit_identical_to_an_uninterrupted_one() {
+    let (p, cfg, masses) = disc();
+    let cfg = SimulationConfig {
+        point_mass_forces: sph_core::PointMassForces::Substepped,
+        ..cfg
+    };
+    let new = |p: Particles<2>| {
+        Simulation::new(p, masses.clone(), cfg.clone(), Box::new(Memory::default())).unwrap()
+    };
+    let mut whole = new(p.clone());
+    for _ in 0..8 {
+        whole.advance_block().unwrap();
+    }
+    let mut first = new(p);
+    for _ in 0..4 {
+        first.advance_block().unwrap();
+    }
+    let dir = std::env::temp_dir().join(format!("sph-av-ckpt-sub-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("run.ckpt");
+    first.write_checkpoint(&path, &key("disc", 7)).unwrap();
+    let resume = |cfg: SimulationConfig| {
+        Simulation::resume(
+            &path,
+            &key("disc", 7),
+            masses.clone(),
+            cfg,
+            Box::new(Memory::default()),
+        )
+    };
+    let mut resumed = resume(cfg.clone()).unwrap();
+    let in_step = resume(SimulationConfig {
+        point_mass_forces: sph_core::PointMassForces::InStep,
+        ..cfg.clone()
+    });
+    std::fs::remove_dir_all(&dir).unwrap();
+    assert!(
+        matches!(&in_step, Err(CheckpointError::Format { why, .. }) if why.contains("substepped")),
+        "{:?}",
+        in_step.err()
+    );
+    assert_eq!(
+        first.stats().point_mass_substeps,
+        resumed.stats().point_mass_substeps
+    );
+    for _ in 0..4 {
+        resumed.advance_block().unwrap();
+    }
+    assert!(whole.accreted()[0].particles > 0, "accretion is exercised");
+    assert!(
+        whole.stats().point_mass_substeps > whole.stats().particle_updates,
+        "and substeps inside SPH steps: {:?}",
+        whole.stats()
+    );
+    assert_same(&whole, &resumed);
+    assert_eq!(whole.substep_levels(), resumed.substep_levels());
 }

@@ -3,7 +3,7 @@ mod common;
 use sph_core::eos::SoundSpeed;
 use sph_core::gravity::PointMass;
 use sph_core::switch::NoSwitch;
-use sph_core::{Particles, Simulation, SimulationConfig, TimeStepping, Vector};
+use sph_core::{Particles, PointMassForces, Simulation, SimulationConfig, TimeStepping, Vector};
 use std::f64::consts::PI;
 
 /// 3000 random particles of random masses and velocities in the unit cube, pressure and AV
@@ -156,10 +156,22 @@ fn a_periodic_box_too_small_for_the_neighbours_is_refused() {
     );
 }
 
+/// What 100 inner orbits of [`kepler`] end with.
+struct KeplerDrift {
+    /// Largest |r − r₀|/r₀ over the run, sampled 16 times per inner orbit.
+    radius: f64,
+    /// |ΔE/E| of the synchronised mechanical energy.
+    energy: f64,
+    /// |ΔL/L| of the total angular momentum.
+    angular_momentum: f64,
+    /// The inner ring's mean phase error after 100 orbits (radians, against Ω = 1).
+    phase: f64,
+}
+
 /// Two rings of test particles (no pressure, no AV) on circular orbits at r = 1 and r = 4
-/// about a unit mass: the outer ring's period is 8 times longer, so block steps put the rings
-/// three levels apart.
-fn kepler(stepping: TimeStepping) -> (f64, f64) {
+/// about a unit mass: the outer ring's period is 8 times longer, so block steps (or, with
+/// the pull substepped, substeps) put the rings three levels apart.
+fn kepler(stepping: TimeStepping, forces: PointMassForces) -> KeplerDrift {
     let (mut pos, mut vel) = common::kepler_ring(1.0, 64, 1.0);
     let (outer_pos, outer_vel) = common::kepler_ring(4.0, 64, 1.0);
     pos.extend(outer_pos);
@@ -178,18 +190,42 @@ fn kepler(stepping: TimeStepping) -> (f64, f64) {
         dt_max: period / 16.0,
         max_levels: 10,
         stepping,
+        point_mass_forces: forces,
         ..Default::default()
     };
     let mut sim = Simulation::new(p, vec![PointMass::star(1.0)], cfg, Box::new(NoSwitch)).unwrap();
-    let e0 = sim.mechanical_energy();
-    if stepping == TimeStepping::Block {
-        let levels = sim.levels();
-        assert!(
-            levels[0] >= levels[64] + 3,
-            "levels {} and {}",
-            levels[0],
-            levels[64]
-        );
+    let angular_momentum = |sim: &Simulation<2>| -> f64 {
+        let p = &sim.particles;
+        (0..p.len())
+            .map(|i| {
+                p.mass[i]
+                    * (p.position[i][0] * p.velocity[i][1] - p.position[i][1] * p.velocity[i][0])
+            })
+            .sum()
+    };
+    let (e0, l0) = (sim.mechanical_energy(), angular_momentum(&sim));
+    let inner_of = |id: u32| id < 64;
+    {
+        let (levels, id) = (sim.levels(), &sim.particles.id);
+        let steps = if forces == PointMassForces::Substepped {
+            sim.substep_levels()
+        } else {
+            levels
+        };
+        let level_of = |inner: bool| {
+            (0..id.len())
+                .find(|&i| inner_of(id[i]) == inner)
+                .map(|i| steps[i])
+                .unwrap()
+        };
+        if stepping == TimeStepping::Block || forces == PointMassForces::Substepped {
+            assert!(
+                level_of(true) >= level_of(false) + 3,
+                "levels {} and {}",
+                level_of(true),
+                level_of(false)
+            );
+        }
     }
     let mut radius_err: f64 = 0.0;
     for _ in 0..100 * 16 {
@@ -197,12 +233,27 @@ fn kepler(stepping: TimeStepping) -> (f64, f64) {
         // The engine renumbers particles in spatial order; `id` is the initial index.
         let p = &sim.particles;
         for (x, &id) in p.position.iter().zip(&p.id) {
-            let r0 = if id < 64 { 1.0 } else { 4.0 };
+            let r0 = if inner_of(id) { 1.0 } else { 4.0 };
             radius_err = radius_err.max((x.norm() - r0).abs() / r0);
         }
     }
-    let e1 = sim.mechanical_energy();
-    (radius_err, ((e1 - e0) / e0).abs())
+    // After 100 orbits of Ω = 1 each inner particle is back at its start, φ₀ = 2π id/64.
+    let p = &sim.particles;
+    let phase = (0..p.len())
+        .filter(|&i| inner_of(p.id[i]))
+        .map(|i| {
+            let phi0 = 2.0 * PI * p.id[i] as f64 / 64.0;
+            let phi = p.position[i][1].atan2(p.position[i][0]);
+            (phi - phi0 + PI).rem_euclid(2.0 * PI) - PI
+        })
+        .sum::<f64>()
+        / 64.0;
+    KeplerDrift {
+        radius: radius_err,
+        energy: ((sim.mechanical_energy() - e0) / e0).abs(),
+        angular_momentum: ((angular_momentum(&sim) - l0) / l0).abs(),
+        phase,
+    }
 }
 
 #[test]
@@ -211,20 +262,44 @@ fn circular_kepler_orbits_for_100_orbits() {
     // ≈ (Ω dt)²/2: the steps are 2π/256 of an orbit on either ring (the orbit criterion asks
     // for 1/200 and levels are powers of two), so ≈ 3.0e-4, the value a three-line leapfrog
     // gives too (measured: 3.01e-4 in both modes). The synchronised energy of a circular
-    // leapfrog orbit errs far less (measured 2e-11 global, 2e-8 block). We assert both below
-    // 1e-3 in either mode: a wrong kick or a misaligned block step breaks that at once.
-    let (dr, de) = kepler(TimeStepping::Global);
-    eprintln!("global: max radius error {dr:.2e}, energy drift {de:.2e}");
-    assert!(
-        dr < 1e-3 && de < 1e-3,
-        "global: radius error {dr}, energy drift {de}"
-    );
-    let (dr, de) = kepler(TimeStepping::Block);
-    eprintln!("block: max radius error {dr:.2e}, energy drift {de:.2e}");
-    assert!(
-        dr < 2e-3 && de < 2e-3,
-        "block: radius error {dr}, energy drift {de}"
-    );
+    // leapfrog orbit errs far less (measured 2e-11 global, 2e-8 block), and a central force
+    // kicks no angular momentum: |ΔL/L| is round-off. The leapfrog's orbit lags Kepler's by
+    // a phase of order (Ω dt)² per orbit (measured: −0.126 rad after 100 orbits, i.e.
+    // 2π · 100 · (Ω dt)²/3 with Ω dt = 2π/256). We assert the radius and energy below
+    // 1e-3 (2e-3 block) in every mode, |ΔL/L| below 1e-12, and the phase within
+    // 2π · 100 · (Ω dt)²/2 = 0.19 rad (a step twice as long would lag 0.5): a
+    // wrong kick or a misaligned step breaks that at once. With the pull substepped, a test
+    // particle feels no SPH force, so its SPH step is dt_max and its substeps are the
+    // leapfrog's of the step without substeps: the same orbit, to round-off (1e-9 in
+    // radius error and phase).
+    let mut in_step = Vec::new();
+    for stepping in [TimeStepping::Global, TimeStepping::Block] {
+        for forces in [PointMassForces::InStep, PointMassForces::Substepped] {
+            let d = kepler(stepping, forces);
+            eprintln!(
+                "{stepping:?}, {forces:?}: max radius error {:.3e}, energy drift {:.2e}, |ΔL/L| {:.1e}, phase error after 100 orbits {:.4e} rad",
+                d.radius, d.energy, d.angular_momentum, d.phase
+            );
+            let bound = if stepping == TimeStepping::Global {
+                1e-3
+            } else {
+                2e-3
+            };
+            assert!(
+                d.radius < bound && d.energy < bound,
+                "{stepping:?} {forces:?}"
+            );
+            assert!(d.angular_momentum < 1e-12, "{}", d.angular_momentum);
+            assert!(d.phase.abs() < 0.19, "{}", d.phase);
+            if forces == PointMassForces::InStep {
+                in_step.push(d);
+            } else {
+                let reference = in_step.last().unwrap();
+                assert!((d.radius - reference.radius).abs() < 1e-9, "{stepping:?}");
+                assert!((d.phase - reference.phase).abs() < 1e-9, "{stepping:?}");
+            }
+        }
+    }
 }
 
 #[test]

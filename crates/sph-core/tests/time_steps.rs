@@ -2,14 +2,31 @@
 //! particles about a star (no pressure, no AV, so only the star's pull acts), where the
 //! criteria have closed forms: |a| = GM/r², Ω = sqrt(GM/r³), and h of order the ring's
 //! spacing. Each run is set up so that one criterion is smaller than the others by a
-//! factor of three or more at every particle, and must then set every step.
+//! factor of three or more at every particle, and must then set every step. These runs
+//! put the star's pull in the SPH step (`PointMassForces::InStep`), where every criterion
+//! sees it; the last test substeps it.
 mod common;
 use sph_core::gravity::PointMass;
 use sph_core::switch::NoSwitch;
-use sph_core::{Particles, Simulation, SimulationConfig, StepCriteria, TimeStepping};
+use sph_core::{
+    Particles, PointMassForces, Simulation, SimulationConfig, StepCriteria, StepStats, TimeStepping,
+};
 
-/// Rings of 64 test particles at each radius, run for one dt_max; the criterion counts.
+/// Rings of 64 test particles at each radius, run for one dt_max with the pull in the step;
+/// the criterion counts.
 fn criteria(radii: &[f64], cfg: SimulationConfig) -> (StepCriteria, u64) {
+    let stats = run_rings(
+        radii,
+        SimulationConfig {
+            point_mass_forces: PointMassForces::InStep,
+            ..cfg
+        },
+    );
+    (stats.step_criteria, stats.particle_updates)
+}
+
+/// Rings of 64 test particles at each radius, run for one dt_max; the work counters.
+fn run_rings(radii: &[f64], cfg: SimulationConfig) -> StepStats {
     let (mut pos, mut vel) = (Vec::new(), Vec::new());
     for &r in radii {
         let (p, v) = common::kepler_ring(r, 64, 1.0);
@@ -28,8 +45,7 @@ fn criteria(radii: &[f64], cfg: SimulationConfig) -> (StepCriteria, u64) {
     };
     let mut sim = Simulation::new(p, vec![PointMass::star(1.0)], cfg, Box::new(NoSwitch)).unwrap();
     sim.advance_block().unwrap();
-    let stats = sim.stats();
-    (stats.step_criteria, stats.particle_updates)
+    sim.stats()
 }
 
 // At r = 10 (spacing 2π·10/64 ≈ 1, h ≈ 1): C_acc sqrt(h/|a|) ≈ 0.3 · 10 = 3,
@@ -86,4 +102,24 @@ fn global_steps_are_counted_as_held_by_the_level_limits() {
     // Every outer particle's step, the first included: 64 of the 128 particles in every
     // evaluation.
     assert_eq!(global.held_by_level_limits, updates / 2, "{global:?}");
+}
+
+/// With the pull substepped, no SPH force acts on test particles, so dt_max sets every SPH
+/// step, and the orbit fraction sets the substeps: at r = 10, f_orb 2π/Ω ≈ 0.99 asks for
+/// 10/2^4 = 0.625, so 16 substeps per block; at r = 40 (Ω eight times smaller), 7.9, so
+/// 10/2^1 = 5, two substeps. The initial state and one block: 2 · 128 SPH updates, and
+/// 64 · (16 + 2) substeps.
+#[test]
+fn substepped_the_orbit_fraction_sets_the_substeps_and_not_the_sph_step() {
+    let cfg = SimulationConfig {
+        dt_max: 10.0,
+        point_mass_forces: PointMassForces::Substepped,
+        ..Default::default()
+    };
+    let stats = run_rings(&[10.0, 40.0], cfg);
+    let c = stats.step_criteria;
+    assert_eq!(stats.particle_updates, 256, "{stats:?}");
+    assert_eq!(c.dt_max, 256, "{c:?}");
+    assert_eq!(c.orbit_fraction, 0, "{c:?}");
+    assert_eq!(stats.point_mass_substeps, 64 * (16 + 2), "{stats:?}");
 }

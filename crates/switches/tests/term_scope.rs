@@ -77,7 +77,11 @@ fn the_engine_digest_tells_the_two_scopes_apart_wherever_a_multiplier_is_below_o
     // A checkpoint is keyed by this digest: one written under the linear-only reading (the
     // engine's before Eq. 2 was its default) is refused by a B run under Eq. (2), and a run
     // without a switch (f = 1, so both readings are one) keeps its digest.
-    let digest = |s: SwitchConfig| engine_digest::<2>(Kernel::CubicSpline, s.build(1.0).unwrap());
+    let run = sph_core::SimulationConfig {
+        kernel: Kernel::CubicSpline,
+        ..Default::default()
+    };
+    let digest = |s: SwitchConfig| engine_digest::<2>(&run, s.build(1.0).unwrap());
     let b = SwitchConfig::Balsara(Default::default());
     assert_ne!(digest(b.clone()), digest(linear_only(b)));
     let none = SwitchConfig::None {};

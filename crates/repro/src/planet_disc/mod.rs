@@ -415,7 +415,7 @@ pub fn run_realisation(
     // A checkpoint resumes only under the same parameters and the same engine arithmetic.
     let key = CheckpointKey {
         parameters: &fingerprint,
-        code: engine_digest::<2>(cfg.kernel, case.switch.build::<2>(case.alpha)?)?,
+        code: engine_digest::<2>(&cfg, case.switch.build::<2>(case.alpha)?)?,
     };
     // A finished case whose particles are gone (a part run elsewhere, or another day) is
     // taken from its record.

@@ -193,6 +193,7 @@ pub fn run_record(
                 wall_seconds: r.wall_seconds,
                 substeps: r.stats.substeps,
                 particle_updates: r.stats.particle_updates,
+                point_mass_substeps: r.stats.point_mass_substeps,
                 interactions: r.stats.interactions,
                 particle_updates_per_second: r.stats.particle_updates as f64 / r.wall_seconds,
                 phase_seconds: r.stats.phase_seconds.as_array(),

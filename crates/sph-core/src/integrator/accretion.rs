@@ -41,8 +41,29 @@ impl<const D: usize> Simulation<D> {
     /// conserved. If every
     /// particle would go, none is removed (there would be no gas left to simulate).
     pub(super) fn accrete_among(&mut self, active: Vec<u32>, dt: Vec<f64>) -> (Vec<u32>, Vec<f64>) {
+        match self.accrete(&active, &active, &|sim, i| sim.particles.velocity[i]) {
+            None => (active, dt),
+            Some(new_index) => active
+                .iter()
+                .zip(dt)
+                .filter(|&(&i, _)| new_index[i as usize] != u32::MAX)
+                .map(|(&i, d)| (new_index[i as usize], d))
+                .unzip(),
+        }
+    }
+
+    /// Accretion of the `candidates` (distinct indices) as [`Self::accrete_among`] describes,
+    /// each booked with the velocity `velocity_now(self, i)` it has now. The neighbour lists
+    /// of `lists_of` are renumbered (see [`Self::remove_particles`]). Returns each old
+    /// particle's new index (`u32::MAX` if accreted), or `None` if none was.
+    pub(super) fn accrete(
+        &mut self,
+        candidates: &[u32],
+        lists_of: &[u32],
+        velocity_now: &dyn Fn(&Self, usize) -> Vector<D>,
+    ) -> Option<Vec<u32>> {
         if self.point_masses.iter().all(|m| m.accretion_radius <= 0.0) {
-            return (active, dt);
+            return None;
         }
         let centres = self.point_mass_positions();
         let n = self.particles.len();
@@ -53,24 +74,23 @@ impl<const D: usize> Simulation<D> {
                 .zip(&centres)
                 .position(|(m, c)| (x - c).norm() < m.accretion_radius)
         };
-        let taken: Vec<(usize, usize)> = active
+        let taken: Vec<(usize, usize)> = candidates
             .iter()
             .filter_map(|&i| taker(i as usize).map(|k| (i as usize, k)))
             .collect();
         if taken.is_empty() || taken.len() == n {
-            return (active, dt);
+            return None;
         }
-        let mut keep = vec![true; n];
-        for &(i, k) in &taken {
-            keep[i] = false;
+        let velocities: Vec<Vector<D>> =
+            taken.iter().map(|&(i, _)| velocity_now(self, i)).collect();
+        for (&(i, k), &v) in taken.iter().zip(&velocities) {
             let m = self.particles.mass[i];
             let a = &mut self.accreted[k];
             a.particles += 1;
             a.mass += m;
-            a.momentum += self.particles.velocity[i] * m;
+            a.momentum += v * m;
             if let Some(b) = self.bodies[k].as_mut() {
                 let body_mass = self.point_masses[k].mass;
-                let v = self.particles.velocity[i];
                 let total = body_mass + m;
                 b.velocity = (b.velocity * body_mass + v * m) / total;
                 b.velocity_half = (b.velocity_half * body_mass + v * m) / total;
@@ -89,12 +109,6 @@ impl<const D: usize> Simulation<D> {
             }
         }
         let removed: Vec<usize> = taken.iter().map(|&(i, _)| i).collect();
-        let new_index = self.remove_particles(&removed, &active);
-        active
-            .iter()
-            .zip(dt)
-            .filter(|&(&i, _)| keep[i as usize])
-            .map(|(&i, d)| (new_index[i as usize], d))
-            .unzip()
+        Some(self.remove_particles(&removed, lists_of))
     }
 }

@@ -23,6 +23,7 @@ mod renumbering;
 mod schedule;
 mod sph_step;
 mod stats;
+mod substeps;
 
 use crate::Vector;
 use crate::boundary::Domain;
@@ -49,6 +50,38 @@ pub enum TimeStepping {
     Block,
 }
 
+/// How the point masses' pull on the gas enters the step.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PointMassForces {
+    /// In the particle's own kicks, summed with the SPH acceleration: one kick-drift-kick
+    /// per particle step, whose length every criterion sets (the orbit fraction and the
+    /// acceleration criterion on the total acceleration included). The default until the
+    /// substepped scheme's accuracy measurements are in (docs/performance.md).
+    #[default]
+    InStep,
+    /// Substepped inside each SPH step (impulse multiple time stepping, RESPA: Tuckerman,
+    /// Berne & Martyna 1992; as Phantom's `substepping.F90`, Price et al. 2018, Sect. 2.3.3):
+    /// the SPH acceleration kicks at the step's two ends, and the point masses' pull is
+    /// integrated inside the step by kick-drift-kick substeps of 2^k ticks each, as many as
+    /// the orbit fraction asks. The SPH step is set by the Courant condition and the
+    /// acceleration criterion on the SPH acceleration alone. See `substeps`.
+    Substepped,
+}
+
+/// The signal speed v_sig,i of the Courant condition dt = C_cour h_i / v_sig,i.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CourantSignal {
+    /// max_j [c_i + c_j − 3 min(0, v_ij·r̂_ij)] (Monaghan 1997), ≈ 2c in a smooth flow.
+    #[default]
+    Monaghan,
+    /// c_i + β max(0, max_j (−v_ij·r̂_ij)): Phantom's (Price et al. 2018, Eq. 41 with Eq. 73,
+    /// `vsigi = max(vwavei − beta*projv, 0)`), ≈ c in a smooth flow. Phantom lets a particle
+    /// whose neighbours all recede fall below c_i; here it never does.
+    Phantom,
+}
+
 /// Numerical and physical parameters of a run.
 #[derive(Debug, Clone)]
 pub struct SimulationConfig {
@@ -73,6 +106,10 @@ pub struct SimulationConfig {
     /// Number of block levels below dt_max (the step range is 2^max_levels).
     pub max_levels: u32,
     pub stepping: TimeStepping,
+    /// Where the point masses' pull is integrated: in the SPH step or in substeps of it.
+    pub point_mass_forces: PointMassForces,
+    /// The Courant condition's signal speed.
+    pub courant_signal: CourantSignal,
     /// Relative tolerance of the h iteration.
     pub h_tolerance: f64,
     /// Lower and upper corners of a box periodic along every axis (D values each); `None`
@@ -100,6 +137,8 @@ impl Default for SimulationConfig {
             dt_max: 1.0,
             max_levels: 16,
             stepping: TimeStepping::Block,
+            point_mass_forces: PointMassForces::InStep,
+            courant_signal: CourantSignal::Monaghan,
             h_tolerance: 1e-6,
             periodic_box: None,
             spatial_reorder: true,
@@ -185,6 +224,13 @@ pub struct Simulation<const D: usize> {
     /// Per point mass, its state if it is integrated as a body (`None`: prescribed motion).
     pub(crate) bodies: Vec<Option<Body<D>>>,
     pub(crate) domain: Domain<D>,
+    /// With [`PointMassForces::Substepped`] (empty otherwise): each particle's substep
+    /// level (at least its level, fixed over each SPH step), ...
+    pub(crate) substep_level: Vec<u32>,
+    /// ... its SPH acceleration at the end of its last SPH step, ...
+    pub(crate) hydro_acceleration: Vec<Vector<D>>,
+    /// ... and the point masses' pull on it at the end of its last substep.
+    pub(crate) external_acceleration: Vec<Vector<D>>,
 }
 
 impl<const D: usize> Simulation<D> {
@@ -226,9 +272,19 @@ impl<const D: usize> Simulation<D> {
             accreted: vec![Accretion::default(); point_masses.len()],
             bodies: point_masses.iter().map(Body::of).collect(),
             domain,
+            substep_level: Vec::new(),
+            hydro_acceleration: Vec::new(),
+            external_acceleration: Vec::new(),
         };
+        if sim.config.point_mass_forces == PointMassForces::Substepped {
+            sim.substep_level = vec![0; n];
+            sim.hydro_acceleration = vec![Vector::zeros(); n];
+            sim.external_acceleration = vec![Vector::zeros(); n];
+            sim.start_substepped()?;
+            return Ok(sim);
+        }
         let all: Vec<u32> = (0..n as u32).collect();
-        let dt = sim.compute(&all, &vec![0.0; n], false)?;
+        let dt = sim.compute(&all, &vec![0.0; n], false)?.step;
         let bodies = sim.integrated_bodies();
         let body_dt = sim.body_accelerations(&bodies);
         let (all, dt) = sim.accrete_among(all, dt);
@@ -290,6 +346,12 @@ impl<const D: usize> Simulation<D> {
         &self.level
     }
 
+    /// Each particle's substep level with substepped point-mass forces (at least its level);
+    /// empty otherwise.
+    pub fn substep_levels(&self) -> &[u32] {
+        &self.substep_level
+    }
+
     /// Symmetric neighbour lists, valid at a synchronisation point for every particle.
     pub fn neighbour_lists(&self) -> &[Vec<u32>] {
         &self.neighbours
@@ -311,6 +373,9 @@ impl<const D: usize> Simulation<D> {
             self.reorder_spatially();
         }
         self.smoothing_length_rate.fill(0.0);
+        if self.config.point_mass_forces == PointMassForces::Substepped {
+            return self.advance_block_substepped(observe);
+        }
         let end = self.tick + self.step_ticks(0);
         while self.tick < end {
             let clock = std::time::Instant::now();
@@ -369,7 +434,7 @@ impl<const D: usize> Simulation<D> {
                 .iter()
                 .map(|&i| self.step_ticks(self.level[i as usize]) as f64 * tl)
                 .collect();
-            let new_dt = self.compute(&active, &dts, false)?;
+            let new_dt = self.compute(&active, &dts, false)?.step;
             // Closing kick with the new acceleration.
             for (k, &i) in active.iter().enumerate() {
                 let i = i as usize;

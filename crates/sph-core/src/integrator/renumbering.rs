@@ -109,5 +109,11 @@ impl<const D: usize> Simulation<D> {
         renumbering.apply(&mut self.predicted);
         renumbering.apply(&mut self.pair_factors);
         renumbering.apply(&mut self.smoothing_length_rate);
+        // Empty unless the point masses' pull is substepped.
+        if !self.substep_level.is_empty() {
+            renumbering.apply(&mut self.substep_level);
+            renumbering.apply(&mut self.hydro_acceleration);
+            renumbering.apply(&mut self.external_acceleration);
+        }
     }
 }

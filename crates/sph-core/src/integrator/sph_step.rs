@@ -1,7 +1,7 @@
 //! The SPH phases of a step for the active particles: tree, h and ρ, symmetric neighbour
 //! lists, velocity gradients, the switch, forces and the desired steps.
 
-use super::{Simulation, schedule::desired_step};
+use super::{CourantSignal, PointMassForces, Simulation, schedule::desired_step};
 use crate::Vector;
 use crate::density::{self, DensityParams, DensityState};
 use crate::error::SphError;
@@ -13,6 +13,16 @@ use crate::neighbours::{self, Tree};
 use crate::particles::{self, NeighbourView, divergence};
 use crate::switch::SwitchContext;
 use rayon::prelude::*;
+use std::f64::consts::PI;
+
+/// The steps the active particles ask for at the end of an SPH step (in `active` order).
+pub(super) struct DesiredSteps {
+    /// The SPH step ([`desired_step`]).
+    pub step: Vec<f64>,
+    /// With substepped point-mass forces, the substep of the point masses' pull,
+    /// f_orb 2π/Ω (dt_max where no point mass pulls); empty otherwise.
+    pub substep: Vec<f64>,
+}
 
 /// Lists are handed to the threads in runs of this many, and the next but one is prefetched
 /// while one is worked on: each list is its own allocation (laid out in particle order by
@@ -174,7 +184,7 @@ impl<const D: usize> Simulation<D> {
         active: &[u32],
         dt: &[f64],
         all_gradients: bool,
-    ) -> Result<Vec<f64>, SphError> {
+    ) -> Result<DesiredSteps, SphError> {
         // The velocities the sums read: the initial ones at t = 0, else the predicted ones,
         // moved out of `self` for the computation (not copied) and put back after it.
         if self.tick == 0 {
@@ -202,7 +212,7 @@ impl<const D: usize> Simulation<D> {
         dt: &[f64],
         all_gradients: bool,
         velocity: &[Vector<D>],
-    ) -> Result<Vec<f64>, SphError> {
+    ) -> Result<DesiredSteps, SphError> {
         let wanted = gradients::Wanted {
             kernel_estimate: all_gradients
                 || self.switch.needs_kernel_gradients()
@@ -226,12 +236,12 @@ impl<const D: usize> Simulation<D> {
         lap(&mut phases.gradients);
         self.apply_switch(active, dt, velocity);
         lap(&mut phases.switch);
-        let new_dt = self.forces_and_steps(active, dt, velocity)?;
+        let steps = self.forces_and_steps(active, dt, velocity)?;
         lap(&mut phases.forces);
         self.stats.phase_seconds = phases;
         self.stats.substeps += 1;
         self.stats.particle_updates += active.len() as u64;
-        Ok(new_dt)
+        Ok(steps)
     }
 
     /// Rebuilds the tree at synchronisation points and at least every 16 substeps; in
@@ -517,7 +527,7 @@ impl<const D: usize> Simulation<D> {
         active: &[u32],
         dt: &[f64],
         velocity: &[Vector<D>],
-    ) -> Result<Vec<f64>, SphError> {
+    ) -> Result<DesiredSteps, SphError> {
         let cfg = &self.config;
         let domain = self.domain;
         let visc = Viscosity {
@@ -538,6 +548,7 @@ impl<const D: usize> Simulation<D> {
             .copied()
             .zip(self.point_mass_positions())
             .collect();
+        let substepped = cfg.point_mass_forces == PointMassForces::Substepped;
         let results: Vec<_> = active
             .par_iter()
             .enumerate()
@@ -548,27 +559,47 @@ impl<const D: usize> Simulation<D> {
                 let i = i as usize;
                 let mut f =
                     forces::hydro_force(cfg.kernel, &visc, &domain, &view, i, &neighbours[i]);
+                let signal = match cfg.courant_signal {
+                    CourantSignal::Monaghan => f.signal_speed,
+                    CourantSignal::Phantom => p.sound_speed[i] + cfg.beta * f.approach_speed,
+                };
                 let x = p.position[i];
                 let mut omega2 = 0.0;
+                if substepped {
+                    // The SPH step sees the SPH acceleration alone; the pull is kicked in
+                    // substeps of f_orb 2π/Ω.
+                    let hydro = f.acceleration;
+                    let mut pull = Vector::<D>::zeros();
+                    for (m, at) in &masses {
+                        pull += m.acceleration(&x, at);
+                        omega2 += m.omega_squared(&x, at);
+                    }
+                    let (dt, criterion) =
+                        desired_step(cfg, p.smoothing_length[i], &hydro, signal, 0.0);
+                    let substep = if omega2 > 0.0 {
+                        cfg.dt_max
+                            .min(cfg.orbit_fraction * 2.0 * PI / omega2.sqrt())
+                    } else {
+                        cfg.dt_max
+                    };
+                    f.acceleration += pull;
+                    return (f, dt, criterion, (hydro, pull, substep));
+                }
                 for (m, at) in &masses {
                     f.acceleration += m.acceleration(&x, at);
                     omega2 += m.omega_squared(&x, at);
                 }
-                let (dt, criterion) = desired_step(
-                    cfg,
-                    p.smoothing_length[i],
-                    &f.acceleration,
-                    f.signal_speed,
-                    omega2,
-                );
-                (f, dt, criterion)
+                let (dt, criterion) =
+                    desired_step(cfg, p.smoothing_length[i], &f.acceleration, signal, omega2);
+                (f, dt, criterion, (Vector::zeros(), Vector::zeros(), 0.0))
             })
             .collect();
         let mut interactions = 0u64;
         let mut heating = 0.0;
         let mut new_dt = Vec::with_capacity(active.len());
+        let mut substep = Vec::with_capacity(if substepped { active.len() } else { 0 });
         let step = self.stats.substeps;
-        for (k, (&i, (f, dt_i, criterion))) in active.iter().zip(results).enumerate() {
+        for (k, (&i, (f, dt_i, criterion, parts))) in active.iter().zip(results).enumerate() {
             self.stats.step_criteria.count(criterion);
             let i = i as usize;
             let part = &mut self.particles;
@@ -597,9 +628,18 @@ impl<const D: usize> Simulation<D> {
                 });
             }
             new_dt.push(dt_i);
+            if substepped {
+                let (hydro, pull, sub) = parts;
+                self.hydro_acceleration[i] = hydro;
+                self.external_acceleration[i] = pull;
+                substep.push(sub);
+            }
         }
         self.stats.interactions += interactions;
         self.stats.av_dissipated += heating;
-        Ok(new_dt)
+        Ok(DesiredSteps {
+            step: new_dt,
+            substep,
+        })
     }
 }

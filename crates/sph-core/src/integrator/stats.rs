@@ -8,8 +8,14 @@ use serde::{Deserialize, Serialize};
 pub struct StepStats {
     /// Substeps taken (force evaluations of some active set).
     pub substeps: u64,
-    /// Particle updates: sum over substeps of the number of active particles.
+    /// Particle updates: sum over substeps of the number of active particles (SPH step
+    /// ends).
     pub particle_updates: u64,
+    /// With substepped point-mass forces, the particle substeps of the point masses' pull:
+    /// the sum over substeps of the particles whose substep ends (each one evaluation of
+    /// the pull and two half kicks, no neighbours); 0 without substeps.
+    #[serde(default)]
+    pub point_mass_substeps: u64,
     /// Neighbour interactions in the force loop (pairs visited by active particles).
     pub interactions: u64,
     /// Energy dissipated by AV, ∫ Σ m_i du_i/dt dt (code units).
