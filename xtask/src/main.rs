@@ -115,12 +115,12 @@ enum Command {
         /// cost per update of the methods.
         #[arg(long)]
         switch: Option<String>,
-        /// Where the point masses' pull is integrated (default: in-step, the experiment
-        /// files' default, whose state digests `results/bench.txt` holds; substepped: RESPA).
-        #[arg(long, value_enum, default_value_t = bench::Forces::InStep)]
+        /// Where the point masses' pull is integrated (default: substepped, RESPA, the
+        /// engine's default; in-step: the scheme before substepping).
+        #[arg(long, value_enum, default_value_t = bench::Forces::Substepped)]
         point_mass_forces: bench::Forces,
-        /// The Courant condition's signal speed (default: monaghan, ≈ 2c; phantom, ≈ c).
-        #[arg(long, value_enum, default_value_t = bench::Signal::Monaghan)]
+        /// The Courant condition's signal speed (default: phantom, ≈ c; monaghan, ≈ 2c).
+        #[arg(long, value_enum, default_value_t = bench::Signal::Phantom)]
         courant_signal: bench::Signal,
     },
 }

@@ -246,14 +246,14 @@ pub struct Numerics {
     /// Synchronisation and sampling interval (years); also the longest time step.
     pub sample_interval_years: f64,
     pub h_tolerance: f64,
-    /// Where the star's and planet's pull is integrated: `"in_step"` (the default: in the
-    /// SPH step's own kicks, every criterion on the total acceleration; the scheme of every
-    /// committed result) or `"substepped"` (kick-drift-kick substeps inside each SPH step,
-    /// RESPA; the SPH step sees the SPH acceleration only).
+    /// Where the star's and planet's pull is integrated: `"substepped"` (the default:
+    /// kick-drift-kick substeps inside each SPH step, RESPA; the SPH step sees the SPH
+    /// acceleration only) or `"in_step"` (in the SPH step's own kicks, every criterion on
+    /// the total acceleration: the scheme before substepping).
     #[serde(default)]
     pub point_mass_forces: sph_core::PointMassForces,
-    /// The Courant condition's signal speed: `"monaghan"` (the default, ≈ 2c) or
-    /// `"phantom"` (c_i + β max approach speed, ≈ c).
+    /// The Courant condition's signal speed: `"phantom"` (the default: c_i + β times the
+    /// fastest approach, ≈ c) or `"monaghan"` (max_j c_i + c_j − 3 min(0, v_ij·r̂_ij), ≈ 2c).
     #[serde(default)]
     pub courant_signal: sph_core::CourantSignal,
 }

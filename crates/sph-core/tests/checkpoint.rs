@@ -339,20 +339,28 @@ fn the_engine_digest_repeats_and_tells_kernels_schemes_and_switches_apart() {
     let memory =
         engine_digest::<2>(&run(Kernel::CubicSpline), Box::new(Memory::default())).unwrap();
     let three = engine_digest::<3>(&run(Kernel::CubicSpline), Box::new(NoSwitch)).unwrap();
-    let substepped = digest(SimulationConfig {
-        point_mass_forces: PointMassForces::Substepped,
-        ..run(Kernel::CubicSpline)
-    });
-    let phantom = digest(SimulationConfig {
-        courant_signal: CourantSignal::Phantom,
-        ..run(Kernel::CubicSpline)
-    });
-    eprintln!(
-        "{a:016x} {wendland:016x} {memory:016x} {three:016x} {substepped:016x} {phantom:016x}"
-    );
+    // The four schemes (the default among them) take four paths.
+    let scheme = |point_mass_forces, courant_signal| {
+        digest(SimulationConfig {
+            point_mass_forces,
+            courant_signal,
+            ..run(Kernel::CubicSpline)
+        })
+    };
+    let schemes = [
+        scheme(PointMassForces::InStep, CourantSignal::Monaghan),
+        scheme(PointMassForces::InStep, CourantSignal::Phantom),
+        scheme(PointMassForces::Substepped, CourantSignal::Monaghan),
+        scheme(PointMassForces::Substepped, CourantSignal::Phantom),
+    ];
+    eprintln!("{a:016x} {wendland:016x} {memory:016x} {three:016x} {schemes:016x?}");
+    for (k, x) in schemes.iter().enumerate() {
+        assert!(schemes[k + 1..].iter().all(|y| y != x), "{schemes:x?}");
+    }
+    assert!(schemes.contains(&a));
     assert_eq!(a, b);
     assert_eq!(a, c);
-    for other in [wendland, memory, three, substepped, phantom] {
+    for other in [wendland, memory, three] {
         assert_ne!(a, other);
     }
 }

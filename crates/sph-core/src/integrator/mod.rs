@@ -56,16 +56,17 @@ pub enum TimeStepping {
 pub enum PointMassForces {
     /// In the particle's own kicks, summed with the SPH acceleration: one kick-drift-kick
     /// per particle step, whose length every criterion sets (the orbit fraction and the
-    /// acceleration criterion on the total acceleration included). The default until the
-    /// substepped scheme's accuracy measurements are in (docs/performance.md).
-    #[default]
+    /// acceleration criterion on the total acceleration included).
     InStep,
     /// Substepped inside each SPH step (impulse multiple time stepping, RESPA: Tuckerman,
     /// Berne & Martyna 1992; as Phantom's `substepping.F90`, Price et al. 2018, Sect. 2.3.3):
     /// the SPH acceleration kicks at the step's two ends, and the point masses' pull is
     /// integrated inside the step by kick-drift-kick substeps of 2^k ticks each, as many as
     /// the orbit fraction asks. The SPH step is set by the Courant condition and the
-    /// acceleration criterion on the SPH acceleration alone. See `substeps`.
+    /// acceleration criterion on the SPH acceleration alone. See `substeps`. The default:
+    /// on Table 2's ring it takes a ninth of the updates and moves ν_eff less than halving
+    /// every step criterion does (docs/performance.md).
+    #[default]
     Substepped,
 }
 
@@ -74,11 +75,11 @@ pub enum PointMassForces {
 #[serde(rename_all = "snake_case")]
 pub enum CourantSignal {
     /// max_j [c_i + c_j − 3 min(0, v_ij·r̂_ij)] (Monaghan 1997), ≈ 2c in a smooth flow.
-    #[default]
     Monaghan,
     /// c_i + β max(0, max_j (−v_ij·r̂_ij)): Phantom's (Price et al. 2018, Eq. 41 with Eq. 73,
     /// `vsigi = max(vwavei − beta*projv, 0)`), ≈ c in a smooth flow. Phantom lets a particle
-    /// whose neighbours all recede fall below c_i; here it never does.
+    /// whose neighbours all recede fall below c_i; here it never does. The default.
+    #[default]
     Phantom,
 }
 
@@ -137,8 +138,8 @@ impl Default for SimulationConfig {
             dt_max: 1.0,
             max_levels: 16,
             stepping: TimeStepping::Block,
-            point_mass_forces: PointMassForces::InStep,
-            courant_signal: CourantSignal::Monaghan,
+            point_mass_forces: PointMassForces::Substepped,
+            courant_signal: CourantSignal::Phantom,
             h_tolerance: 1e-6,
             periodic_box: None,
             spatial_reorder: true,

@@ -1,6 +1,7 @@
 //! The SPH phases of a step for the active particles: tree, h and ρ, symmetric neighbour
 //! lists, velocity gradients, the switch, forces and the desired steps.
 
+use super::substeps::desired_substep;
 use super::{CourantSignal, PointMassForces, Simulation, schedule::desired_step};
 use crate::Vector;
 use crate::density::{self, DensityParams, DensityState};
@@ -13,7 +14,6 @@ use crate::neighbours::{self, Tree};
 use crate::particles::{self, NeighbourView, divergence};
 use crate::switch::SwitchContext;
 use rayon::prelude::*;
-use std::f64::consts::PI;
 
 /// The steps the active particles ask for at the end of an SPH step (in `active` order).
 pub(super) struct DesiredSteps {
@@ -576,12 +576,7 @@ impl<const D: usize> Simulation<D> {
                     }
                     let (dt, criterion) =
                         desired_step(cfg, p.smoothing_length[i], &hydro, signal, 0.0);
-                    let substep = if omega2 > 0.0 {
-                        cfg.dt_max
-                            .min(cfg.orbit_fraction * 2.0 * PI / omega2.sqrt())
-                    } else {
-                        cfg.dt_max
-                    };
+                    let substep = desired_substep(cfg, omega2);
                     f.acceleration += pull;
                     return (f, dt, criterion, (hydro, pull, substep));
                 }

@@ -3,7 +3,7 @@
 //! Berne & Martyna 1992), as Phantom's `substepping.F90` (Price et al. 2018, Sect. 2.3.3).
 //!
 //! A particle's SPH step of Δ = 2^(L−l) ticks holds 2^(m−l) substeps of δ = 2^(L−m) ticks
-//! (m ≥ l, its substep level, chosen with its SPH level and fixed over the step):
+//! (m ≥ l, its substep level, chosen with its SPH level):
 //! 1. at t₀: v ← v + a_SPH(t₀) Δ/2, then v ← v + a_pm(t₀) δ/2;
 //! 2. each substep: r ← r + v δ (with every other particle, on the common tick grid), then
 //!    at its end a_pm is evaluated where the particle is and v ← v + a_pm δ/2, and at the
@@ -13,8 +13,11 @@
 //!    v ← v + a_pm δ/2 + a_SPH Δ/2.
 //!
 //! With δ = Δ this is the kick-drift-kick of `InStep` with the two accelerations kicked in
-//! turn. The sequence is symmetric in time, and for a force-free gas it is the leapfrog of
-//! the point masses' pull with step δ. The SPH step is set by C_cour h/v_sig and
+//! turn; for a force-free gas it is the leapfrog of the point masses' pull with step δ. At
+//! each substep's end the substep is chosen again, as the gas's levels are (shorter at any
+//! end, longer only where aligned to it, never longer than what is left of the SPH step's
+//! grid), so that a particle falling towards a point mass within one SPH step shortens its
+//! substeps as it goes. The SPH step is set by C_cour h/v_sig and
 //! C_acc sqrt(h/|a_SPH|); the substep by f_orb 2π/Ω (Ω² = Σ G M/(d² + ε²)^{3/2}), so the
 //! orbit criterion no longer shortens the SPH step. A substep costs the pull of the point
 //! masses and two kicks, no neighbour. Accretion is checked at the end of every substep.
@@ -22,10 +25,22 @@
 //! the substeps are counted in [`crate::StepStats::point_mass_substeps`].
 
 use super::sph_step::DesiredSteps;
-use super::{PointMassForces, Simulation};
+use super::{PointMassForces, Simulation, SimulationConfig};
 use crate::Vector;
 use crate::error::SphError;
 use rayon::prelude::*;
+
+/// The substep of the point masses' pull a particle asks for: f_orb 2π/Ω with
+/// Ω² = Σ G M/(d² + ε²)^{3/2} (`omega_squared`), at most dt_max (which it is where nothing
+/// pulls).
+pub(super) fn desired_substep(cfg: &SimulationConfig, omega_squared: f64) -> f64 {
+    if omega_squared > 0.0 {
+        cfg.dt_max
+            .min(cfg.orbit_fraction * 2.0 * std::f64::consts::PI / omega_squared.sqrt())
+    } else {
+        cfg.dt_max
+    }
+}
 
 impl<const D: usize> Simulation<D> {
     /// Ticks of particle i's substep.
@@ -41,10 +56,10 @@ impl<const D: usize> Simulation<D> {
         let steps = self.compute(&all, &vec![0.0; n], false)?;
         let bodies = self.integrated_bodies();
         let body_dt = self.body_accelerations(&bodies);
-        let (all, steps) = self.accrete_active(all, steps, &[]).0;
+        let (all, steps) = self.accrete_active(all, steps, (Vec::new(), Vec::new())).0;
         self.assign_body_levels(&bodies, &body_dt, true)?;
         self.assign_levels(&all, &steps.step, true)?;
-        self.assign_substep_levels(&all, &steps.substep)?;
+        self.assign_substep_levels(&all, &steps.substep, true)?;
         for &i in &all {
             self.open_substepped_step(i as usize);
         }
@@ -106,7 +121,10 @@ impl<const D: usize> Simulation<D> {
                 }
             }
             self.stats.point_mass_substeps += (active.len() + between.len()) as u64;
-            self.predict_substepped();
+            if !active.is_empty() {
+                // (Only the SPH sums read the predicted velocities.)
+                self.predict_substepped();
+            }
             self.stats.phase_seconds.drift_and_predict += clock.elapsed().as_secs_f64();
             let dts: Vec<f64> = active
                 .iter()
@@ -123,7 +141,7 @@ impl<const D: usize> Simulation<D> {
                 self.compute(&active, &dts, false)?
             };
             let clock = std::time::Instant::now();
-            self.update_pull(&between);
+            let between_substep = self.update_pull(&between);
             // Closing kicks: the substep's half kick of the new pull, and for `active` the
             // SPH step's half kick of the new SPH acceleration.
             for (k, &i) in active.iter().enumerate() {
@@ -146,10 +164,12 @@ impl<const D: usize> Simulation<D> {
                 let b = self.bodies[k].as_mut().expect("integrated");
                 b.velocity = b.velocity_half + b.acceleration * (0.5 * ticks as f64 * tl);
             }
-            let ((active, steps), between) = self.accrete_active(active, steps, &between);
+            let ((active, steps), (between, between_substep)) =
+                self.accrete_active(active, steps, (between, between_substep));
             self.assign_body_levels(&bodies, &body_dt, false)?;
             self.assign_levels(&active, &steps.step, false)?;
-            self.assign_substep_levels(&active, &steps.substep)?;
+            self.assign_substep_levels(&active, &steps.substep, true)?;
+            self.assign_substep_levels(&between, &between_substep, false)?;
             for &i in &active {
                 self.step_start[i as usize] = tick;
                 self.open_substepped_step(i as usize);
@@ -193,26 +213,32 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// The point masses' pull on each of `which` where it is now (the SPH step's end sets
-    /// it for the active particles, in the force phase).
-    fn update_pull(&mut self, which: &[u32]) {
+    /// it for the active particles, in the force phase); returns each one's desired
+    /// substep, f_orb 2π/Ω (dt_max where nothing pulls), as the force phase computes it.
+    fn update_pull(&mut self, which: &[u32]) -> Vec<f64> {
         let centres = self.point_mass_positions();
         let masses = &self.point_masses;
         let position = &self.particles.position;
-        let pulls: Vec<Vector<D>> = which
+        let cfg = &self.config;
+        let pulls: Vec<(Vector<D>, f64)> = which
             .par_iter()
             .map(|&i| {
                 let x = position[i as usize];
-                masses
-                    .iter()
-                    .zip(&centres)
-                    .fold(Vector::<D>::zeros(), |a, (m, at)| {
-                        a + m.acceleration(&x, at)
-                    })
+                let mut a = Vector::<D>::zeros();
+                let mut omega2 = 0.0;
+                for (m, at) in masses.iter().zip(&centres) {
+                    a += m.acceleration(&x, at);
+                    omega2 += m.omega_squared(&x, at);
+                }
+                (a, desired_substep(cfg, omega2))
             })
             .collect();
-        for (&i, a) in which.iter().zip(pulls) {
+        let mut substep = Vec::with_capacity(which.len());
+        for (&i, (a, dt)) in which.iter().zip(pulls) {
             self.external_acceleration[i as usize] = a;
+            substep.push(dt);
         }
+        substep
     }
 
     /// Accretion at the end of a substep, of the `active` particles (at the end of their
@@ -220,13 +246,14 @@ impl<const D: usize> Simulation<D> {
     /// velocity now: the one they drifted with, plus the pull's closing half kick just
     /// given, less the part of the SPH opening kick not yet due). Returns the
     /// survivors, renumbered, with their desired steps.
+    #[allow(clippy::type_complexity)]
     fn accrete_active(
         &mut self,
         active: Vec<u32>,
         steps: DesiredSteps,
-        between: &[u32],
-    ) -> ((Vec<u32>, DesiredSteps), Vec<u32>) {
-        let candidates: Vec<u32> = active.iter().chain(between).copied().collect();
+        between: (Vec<u32>, Vec<f64>),
+    ) -> ((Vec<u32>, DesiredSteps), (Vec<u32>, Vec<f64>)) {
+        let candidates: Vec<u32> = active.iter().chain(&between.0).copied().collect();
         let tl = self.tick_length();
         let velocity_now = |sim: &Self, i: usize| {
             let step = sim.step_ticks(sim.level[i]);
@@ -238,7 +265,7 @@ impl<const D: usize> Simulation<D> {
             }
         };
         let Some(new_index) = self.accrete(&candidates, &active, &velocity_now) else {
-            return ((active, steps), between.to_vec());
+            return ((active, steps), between);
         };
         let kept = |i: &u32| new_index[*i as usize] != u32::MAX;
         let mut survivors = Vec::with_capacity(active.len());
@@ -252,18 +279,26 @@ impl<const D: usize> Simulation<D> {
             }
         }
         let between = between
+            .0
             .iter()
-            .filter(|i| kept(i))
-            .map(|&i| new_index[i as usize])
-            .collect();
+            .zip(between.1)
+            .filter(|(i, _)| kept(i))
+            .map(|(&i, dt)| (new_index[i as usize], dt))
+            .unzip();
         ((survivors, DesiredSteps { step, substep }), between)
     }
 
-    /// Substep levels for `active` from their desired substeps: the smallest level whose
-    /// step is not above it, and never a longer substep than the SPH step.
-    fn assign_substep_levels(&mut self, active: &[u32], want: &[f64]) -> Result<(), SphError> {
+    /// Substep levels for `which` from their desired substeps: the smallest level whose step
+    /// is not above it, never a longer substep than the SPH step, and (unless their SPH
+    /// step starts now, `step_start`) a longer one only where the clock is aligned to it.
+    fn assign_substep_levels(
+        &mut self,
+        which: &[u32],
+        want: &[f64],
+        step_start: bool,
+    ) -> Result<(), SphError> {
         let dt_min = self.tick_length();
-        for (&i, &dt) in active.iter().zip(want) {
+        for (&i, &dt) in which.iter().zip(want) {
             let i = i as usize;
             if dt < dt_min {
                 return Err(SphError::TimeStepTooSmall {
@@ -277,7 +312,7 @@ impl<const D: usize> Simulation<D> {
                     ),
                 });
             }
-            let l = self.level_for(dt, self.level[i], true);
+            let l = self.level_for(dt, self.substep_level[i], step_start);
             // (After `assign_levels`, so in global stepping too the substep is not longer
             // than the SPH step every particle then shares.)
             self.substep_level[i] = l.max(self.level[i]);
