@@ -394,22 +394,7 @@ impl<const D: usize> Simulation<D> {
                 .min()
                 .unwrap_or(end);
             let delta = next_end.min(end) - self.tick;
-            // Drift every particle with its half-step velocity.
-            let dt = delta as f64 * self.tick_length();
-            let domain = self.domain;
-            self.particles
-                .position
-                .par_iter_mut()
-                .zip(self.velocity_half.par_iter())
-                .for_each(|(x, v)| {
-                    *x += v * dt;
-                    if domain.period.is_some() {
-                        *x = domain.wrap(x);
-                    }
-                });
-            for b in self.bodies.iter_mut().flatten() {
-                b.position += b.velocity_half * dt;
-            }
+            self.drift(delta as f64 * self.tick_length());
             self.tick += delta;
             let tick = self.tick;
             let active: Vec<u32> = (0..self.particles.len() as u32)
@@ -442,15 +427,7 @@ impl<const D: usize> Simulation<D> {
                 self.particles.velocity[i] =
                     self.velocity_half[i] + self.particles.acceleration[i] * (0.5 * dts[k]);
             }
-            // The bodies whose steps end now: their accelerations (from the gas where it is
-            // now, before accretion) and closing kicks.
-            let bodies = self.bodies_ending_now();
-            let body_dt = self.body_accelerations(&bodies);
-            for &k in &bodies {
-                let ticks = self.step_ticks(self.bodies[k].as_ref().expect("integrated").level);
-                let b = self.bodies[k].as_mut().expect("integrated");
-                b.velocity = b.velocity_half + b.acceleration * (0.5 * ticks as f64 * tl);
-            }
+            let (bodies, body_dt) = self.close_body_steps();
             let (active, new_dt) = self.accrete_among(active, new_dt);
             self.assign_body_levels(&bodies, &body_dt, false)?;
             self.assign_levels(&active, &new_dt, false)?;
@@ -464,6 +441,25 @@ impl<const D: usize> Simulation<D> {
             observe(self, &active);
         }
         Ok(())
+    }
+
+    /// Drifts every particle and integrated body by `dt` with the velocity it drifts with
+    /// (wrapped into a periodic box).
+    fn drift(&mut self, dt: f64) {
+        let domain = self.domain;
+        self.particles
+            .position
+            .par_iter_mut()
+            .zip(self.velocity_half.par_iter())
+            .for_each(|(x, v)| {
+                *x += v * dt;
+                if domain.period.is_some() {
+                    *x = domain.wrap(x);
+                }
+            });
+        for b in self.bodies.iter_mut().flatten() {
+            b.position += b.velocity_half * dt;
+        }
     }
 
     /// Recomputes h, ρ, the gradients, the switch and the accelerations of every particle at

@@ -17,7 +17,7 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// The bodies `which` whose steps end now.
-    pub(super) fn bodies_ending_now(&self) -> Vec<usize> {
+    fn bodies_ending_now(&self) -> Vec<usize> {
         self.integrated_bodies()
             .into_iter()
             .filter(|&k| {
@@ -118,6 +118,20 @@ impl<const D: usize> Simulation<D> {
             b.step_start = tick;
         }
         Ok(())
+    }
+
+    /// The bodies whose steps end now: their accelerations (from the gas where it is now,
+    /// before accretion) and closing kicks. Returns them with their desired steps.
+    pub(super) fn close_body_steps(&mut self) -> (Vec<usize>, Vec<f64>) {
+        let bodies = self.bodies_ending_now();
+        let body_dt = self.body_accelerations(&bodies);
+        let tl = self.tick_length();
+        for &k in &bodies {
+            let ticks = self.step_ticks(self.bodies[k].as_ref().expect("integrated").level);
+            let b = self.bodies[k].as_mut().expect("integrated");
+            b.velocity = b.velocity_half + b.acceleration * (0.5 * ticks as f64 * tl);
+        }
+        (bodies, body_dt)
     }
 
     pub(super) fn open_body_kick(&mut self, k: usize) {

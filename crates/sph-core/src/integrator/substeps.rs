@@ -89,21 +89,7 @@ impl<const D: usize> Simulation<D> {
                 .map(|b| b.step_start + self.step_ticks(b.level))
                 .fold((self.tick / shortest + 1) * shortest, u64::min)
                 .min(end);
-            let dt = (next_end - self.tick) as f64 * self.tick_length();
-            let domain = self.domain;
-            self.particles
-                .position
-                .par_iter_mut()
-                .zip(self.velocity_half.par_iter())
-                .for_each(|(x, v)| {
-                    *x += v * dt;
-                    if domain.period.is_some() {
-                        *x = domain.wrap(x);
-                    }
-                });
-            for b in self.bodies.iter_mut().flatten() {
-                b.position += b.velocity_half * dt;
-            }
+            self.drift((next_end - self.tick) as f64 * self.tick_length());
             self.tick = next_end;
             let tick = self.tick;
             let tl = self.tick_length();
@@ -157,13 +143,7 @@ impl<const D: usize> Simulation<D> {
                 self.velocity_half[i] += self.external_acceleration[i] * half_sub;
             }
             // The bodies whose steps end now, as in the step without substeps.
-            let bodies = self.bodies_ending_now();
-            let body_dt = self.body_accelerations(&bodies);
-            for &k in &bodies {
-                let ticks = self.step_ticks(self.bodies[k].as_ref().expect("integrated").level);
-                let b = self.bodies[k].as_mut().expect("integrated");
-                b.velocity = b.velocity_half + b.acceleration * (0.5 * ticks as f64 * tl);
-            }
+            let (bodies, body_dt) = self.close_body_steps();
             let ((active, steps), (between, between_substep)) =
                 self.accrete_active(active, steps, (between, between_substep));
             self.assign_body_levels(&bodies, &body_dt, false)?;
