@@ -219,7 +219,9 @@ fn the_reduced_files_differ_from_fig5_only_in_particles_and_name() {
 }
 
 /// fig5_eq2_pair.toml is fig5_reduced.toml with its B and NK cases alone, so that its runs
-/// are realisation 1 of fig5_reduced's (the same disc) under the engine's current physics.
+/// are realisation 1 of fig5_reduced's (the same disc), but for the time integration: the
+/// pair keeps the in-step scheme its committed runs were made with, so that the two folders
+/// set the schemes side by side on one disc.
 #[test]
 fn the_paired_file_is_fig5_reduced_with_b_and_nk_only() {
     let read = |name: &str| -> toml::Table {
@@ -233,8 +235,23 @@ fn the_paired_file_is_fig5_reduced_with_b_and_nk_only() {
         let cases = t["case"].as_array_mut().unwrap();
         cases.retain(|c| ["B", "NK"].contains(&c["label"].as_str().unwrap()));
         assert_eq!(cases.len(), 2);
+        let numerics = t["numerics"].as_table_mut().unwrap();
+        numerics.remove("point_mass_forces");
+        numerics.remove("courant_signal");
         t
     };
+    let scheme = |t: &toml::Table| {
+        let n = &t["numerics"];
+        (n["point_mass_forces"].as_str(), n["courant_signal"].as_str())
+    };
+    assert_eq!(
+        scheme(&read("fig5_eq2_pair.toml")),
+        (Some("in_step"), Some("monaghan"))
+    );
+    assert_eq!(
+        scheme(&read("fig5_reduced.toml")),
+        (Some("substepped"), Some("phantom"))
+    );
     assert_eq!(
         strip(read("fig5_reduced.toml")),
         strip(read("fig5_eq2_pair.toml"))
