@@ -420,6 +420,51 @@ fn planet_2d(o: Options) -> anyhow::Result<Timing> {
     )
 }
 
+/// Where `planet2d-evolved` finds its disc: the checkpoint that [`EVOLVED_COMMAND`] writes.
+const EVOLVED_DIR: &str = "target/bench/planet2d-evolved";
+
+/// The command that makes `planet2d-evolved`'s disc (about 15 min on one core).
+const EVOLVED_COMMAND: &str = "cargo xtask repro fig5_reduced --seeds 3 --case \"B #1\" --threads 1 --stop-at-years 200 --out target/bench/planet2d-evolved";
+
+/// The disc of `experiments/fig5_reduced.toml` (50 000 particles, B, realisation 1) as its
+/// run left it at 200 yr, the gap open and the wakes wound: the step-criterion mix of a long
+/// Figure 5 run, which the first years of `planet2d` are not. It runs the file's step
+/// scheme (its checkpoint is of that scheme); [`EVOLVED_COMMAND`] regenerates it.
+fn planet_2d_evolved(o: Options) -> anyhow::Result<Timing> {
+    use repro::planet_disc::PlanetExperiment;
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let file = root.join("experiments/fig5_reduced.toml");
+    let text =
+        std::fs::read_to_string(&file).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+    let mut exp = PlanetExperiment::parse(&text, &file)?;
+    exp.experiment.seeds = 3;
+    let (forces, signal) = (exp.numerics.point_mass_forces, exp.numerics.courant_signal);
+    anyhow::ensure!(
+        (o.scheme.forces, o.scheme.signal) == (forces, signal),
+        "--case planet2d-evolved runs {}'s scheme ({forces:?}, {signal:?}), which its checkpoint was made with: leave out --point-mass-forces and --courant-signal or give those",
+        file.display()
+    );
+    let case = exp
+        .cases
+        .iter()
+        .find(|c| c.label == "B")
+        .ok_or_else(|| anyhow::anyhow!("{}: no case labelled B", file.display()))?
+        .clone();
+    let dir = root.join(EVOLVED_DIR);
+    let mut sim = repro::planet_disc::resume_realisation(&exp, &case, 0, exp.experiment.seed, &dir)
+        .map_err(|e| anyhow::anyhow!("{e:#}\n(make the evolved disc first: {EVOLVED_COMMAND})"))?;
+    let from = units::code_to_years(sim.time());
+    let blocks = (if o.quick { 1.0 } else { 2.0 } / exp.numerics.sample_interval_years).round();
+    report(
+        &format!(
+            "2D planet disc evolved (fig5_reduced.toml, B #1, from {from:.0} yr), block steps, {blocks} yr, {}",
+            o.scheme.label()
+        ),
+        &mut sim,
+        blocks as usize,
+    )
+}
+
 /// Our tree against the kiddo crate's immutable kd-tree for the density gather, all j with
 /// |r_i − r_j| < 2.2 h_i for every particle, on one thread. Kiddo answers only this
 /// fixed-radius query; the symmetric lists also need the particles whose own, larger h_j
@@ -504,6 +549,9 @@ pub enum Case {
     Disc3d,
     /// The Figure 5 planet disc, 2D, block steps with few particles active.
     Planet2d,
+    /// The Figure 5 disc at 50 000 particles evolved to 200 yr (a long run's step mix);
+    /// its checkpoint is made by `repro fig5_reduced --stop-at-years 200`.
+    Planet2dEvolved,
     /// The 3D disc built as Phantom's disc setup, with our time-step criteria.
     Disc3dPhantom,
     /// The same with Phantom's time-step criteria.
@@ -536,10 +584,15 @@ pub fn run(
         })?;
     }
     type CaseRun = fn(Options) -> anyhow::Result<Timing>;
-    let cases: [(Case, &str, CaseRun); 5] = [
+    let cases: [(Case, &str, CaseRun); 6] = [
         (Case::Ring2d, "2D ring", ring_2d),
         (Case::Disc3d, "3D disc", disc_3d),
         (Case::Planet2d, "2D planet disc", planet_2d),
+        (
+            Case::Planet2dEvolved,
+            "2D planet disc evolved",
+            planet_2d_evolved,
+        ),
         (Case::Disc3dPhantom, "3D disc as Phantom's", disc_3d_phantom),
         (
             Case::Disc3dPhantomSteps,
@@ -550,6 +603,15 @@ pub fn run(
     repro::runner::with_threads(threads, || -> anyhow::Result<()> {
         for (which, name, run_case) in cases {
             if case.is_some_and(|c| c != which) {
+                continue;
+            }
+            let evolved = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("..")
+                .join(EVOLVED_DIR);
+            if which == Case::Planet2dEvolved && case.is_none() && !evolved.exists() {
+                println!(
+                    "{name}: skipped, no disc in {EVOLVED_DIR} (make it with: {EVOLVED_COMMAND})"
+                );
                 continue;
             }
             let timings = (0..repeat)

@@ -76,6 +76,11 @@ enum Command {
         /// (repeat for several; `cargo xtask slurm` writes a job array that uses it).
         #[arg(long = "merge")]
         merge_from: Vec<PathBuf>,
+        /// The planet disc (fig5 and its reduced files): stop each case at the first sample
+        /// at or after this time (years), with a checkpoint that `--resume` continues; e.g.
+        /// the evolved disc of `cargo xtask bench --case planet2d-evolved`.
+        #[arg(long)]
+        stop_at_years: Option<f64>,
     },
     /// Write SLURM scripts that run an experiment's cases as a job array and merge them into
     /// one folder (`--submit` also submits them).
@@ -216,6 +221,21 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
             repro::validate::ENSEMBLE_KINDS
         );
     }
+    if let Some(years) = opts.stop_at_years {
+        if meta.kind != "planet_disc" {
+            bail!(
+                "{}: --stop-at-years: kind `{}` runs to its end; the planet disc stops early",
+                file.display(),
+                meta.kind
+            );
+        }
+        if !(years.is_finite() && years > 0.0) {
+            bail!(
+                "{}: --stop-at-years {years}: allowed a finite time > 0 years",
+                file.display()
+            );
+        }
+    }
     // A run is not lost at its end to an output folder it cannot write.
     let out = opts.output_dir(root, &meta.name);
     repro::validate::writable_dir(&out)?;
@@ -262,6 +282,10 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
 fn main() -> std::process::ExitCode {
     match run() {
         Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) if e.downcast_ref::<repro::planet_disc::StoppedAt>().is_some() => {
+            println!("{e}");
+            std::process::ExitCode::SUCCESS
+        }
         Err(e) => {
             eprintln!("error: {e:#}");
             if e.downcast_ref::<repro::runner::Stopped>().is_some() {
@@ -330,6 +354,7 @@ fn run() -> anyhow::Result<()> {
             cases,
             resume,
             merge_from,
+            stop_at_years,
         } => {
             // Ctrl-C: runs stop at their next block; what is complete is written and the
             // final message says what (a second Ctrl-C ends the process at once).
@@ -353,6 +378,7 @@ fn run() -> anyhow::Result<()> {
                 cache: Default::default(),
                 resume,
                 merge_from,
+                stop_at_years,
             };
             let files = resolve(&root, &names)?;
             // Every file is checked before anything runs.

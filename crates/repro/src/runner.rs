@@ -31,6 +31,9 @@ pub struct RunOptions {
     /// With `resume`: also read back finished rows from these directories (partial runs
     /// of the same file, scale and seed made elsewhere, e.g. on another machine).
     pub merge_from: Vec<PathBuf>,
+    /// The planet disc: stop each case at the first block end at or after this time (years),
+    /// with a checkpoint that `--resume` continues (`--stop-at-years`).
+    pub stop_at_years: Option<f64>,
 }
 
 impl RunOptions {
@@ -55,6 +58,7 @@ impl Default for RunOptions {
             cache: Default::default(),
             resume: false,
             merge_from: Vec::new(),
+            stop_at_years: None,
         }
     }
 }

@@ -242,15 +242,16 @@ fn the_paired_file_is_fig5_reduced_with_b_and_nk_only() {
     };
     let scheme = |t: &toml::Table| {
         let n = &t["numerics"];
-        (n["point_mass_forces"].as_str(), n["courant_signal"].as_str())
+        let name = |key: &str| n[key].as_str().map(str::to_owned);
+        (name("point_mass_forces"), name("courant_signal"))
     };
     assert_eq!(
         scheme(&read("fig5_eq2_pair.toml")),
-        (Some("in_step"), Some("monaghan"))
+        (Some("in_step".to_owned()), Some("monaghan".to_owned()))
     );
     assert_eq!(
         scheme(&read("fig5_reduced.toml")),
-        (Some("substepped"), Some("phantom"))
+        (Some("substepped".to_owned()), Some("phantom".to_owned()))
     );
     assert_eq!(
         strip(read("fig5_reduced.toml")),
@@ -298,6 +299,58 @@ fn a_case_resumes_whichever_cases_ran_beside_it() {
     assert_eq!(results[0].label, case.label);
     assert_eq!(results[0].resumed_from_years, Some(3.0));
     assert!(md.contains("(resumed at 3 yr)"), "{md}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// `--stop-at-years 2` stops every selected case at 2 yr with a checkpoint and tabulates
+/// nothing; `resume_realisation` reads the simulation back at that time, and a run with
+/// `--resume` then continues each case from 2 yr to its end.
+#[test]
+fn a_stop_time_stops_every_case_and_leaves_a_resumable_checkpoint() {
+    let dir = std::env::temp_dir().join(format!("sph-av-test-fig5stop-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(root().join("experiments/fig5.toml"))
+        .unwrap()
+        .replace("particles = 500000", "particles = 3000")
+        .replace("duration_years = 470.0", "duration_years = 6.0");
+    let file = dir.join("tiny.toml");
+    std::fs::write(&file, text).unwrap();
+    let labels = vec!["B".to_owned(), "NK".to_owned()];
+    let opts = repro::runner::RunOptions {
+        scale: Scale::Paper,
+        out: Some(dir.clone()),
+        progress: false,
+        seed: Some(5),
+        cases: Some(labels.clone()),
+        stop_at_years: Some(2.0),
+        ..Default::default()
+    };
+    let err = repro::planet_disc::repro(&file, &root(), &opts).unwrap_err();
+    let stopped = err
+        .downcast_ref::<repro::planet_disc::StoppedAt>()
+        .unwrap_or_else(|| panic!("not a stop: {err:#}"));
+    assert_eq!(
+        stopped.0.matches("stopped at t = 2 yr").count(),
+        2,
+        "{}",
+        stopped.0
+    );
+    assert!(!dir.join("fig5.md").exists());
+    let parsed = PlanetExperiment::parse(&std::fs::read_to_string(&file).unwrap(), &file).unwrap();
+    for case in parsed.cases.iter().filter(|c| labels.contains(&c.label)) {
+        let sim = repro::planet_disc::resume_realisation(&parsed, case, 0, 5, &dir).unwrap();
+        let years = sph_core::units::code_to_years(sim.time());
+        assert!((years - 2.0).abs() < 1e-9, "{}: {years} yr", case.label);
+    }
+    let resumed = repro::runner::RunOptions {
+        stop_at_years: None,
+        resume: true,
+        ..opts
+    };
+    let (_, results) = repro::planet_disc::repro(&file, &root(), &resumed).unwrap();
+    assert_eq!(results.len(), 2);
+    assert!(results.iter().all(|r| r.resumed_from_years == Some(2.0)));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -344,6 +344,12 @@ pub struct PlanetCaseResult {
     pub step_criteria: sph_core::StepCriteria,
 }
 
+/// Every case of a run stopped where `--stop-at-years` asked: not a failure, and nothing
+/// tabulated (the message lists each case's checkpoint).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct StoppedAt(pub String);
+
 /// Why a case stopped before its end.
 #[derive(Debug, thiserror::Error)]
 #[error(
@@ -353,6 +359,15 @@ pub struct Interrupted {
     pub label: String,
     pub years: f64,
     pub checkpoint: String,
+}
+
+/// Where a run stops before the experiment's end, with a checkpoint, as Ctrl-C would.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct StopAt {
+    /// After this many blocks of this call (for tests).
+    pub after_blocks: Option<usize>,
+    /// At the first block end at or after this time, years since t = 0 (`--stop-at-years`).
+    pub years: Option<f64>,
 }
 
 /// Runs (or resumes) one case. `stop_after_blocks` interrupts the run after that many blocks
@@ -366,7 +381,75 @@ pub fn run_case(
     stop_after_blocks: Option<usize>,
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<PlanetCaseResult> {
-    run_realisation(exp, case, 0, seed, out, resume, stop_after_blocks, bar)
+    let stop = StopAt {
+        after_blocks: stop_after_blocks,
+        years: None,
+    };
+    run_realisation(exp, case, 0, seed, out, resume, stop, bar)
+}
+
+/// Realisation `realisation` of `file_case` as [`run_realisation`] runs it: its label, the
+/// seed of its disc, the fingerprint of its parameters and its checkpoint's path under `out`.
+struct Realisation {
+    case: PlanetCase,
+    seed: u64,
+    fingerprint: String,
+    checkpoint: std::path::PathBuf,
+}
+
+impl Realisation {
+    fn of(
+        exp: &PlanetExperiment,
+        file_case: &PlanetCase,
+        realisation: usize,
+        seed: u64,
+        out: &Path,
+    ) -> Self {
+        let n = exp.experiment.seeds.max(realisation + 1);
+        let case = PlanetCase {
+            label: crate::config::realisation_label(&file_case.label, realisation, n),
+            ..file_case.clone()
+        };
+        let seed = crate::rng::realisation_seed(seed, realisation);
+        let mut one = exp.clone();
+        one.experiment.seeds = 1;
+        let fingerprint = format!("{:?}|{:?}|{seed}", one, case);
+        let checkpoint = out
+            .join("checkpoints")
+            .join(format!("{}.ckpt", crate::validate::file_label(&case.label)));
+        Self {
+            case,
+            seed,
+            fingerprint,
+            checkpoint,
+        }
+    }
+}
+
+/// The simulation that realisation `realisation` of `file_case` left in its checkpoint under
+/// `out` (`repro --stop-at-years`, or any checkpoint of an unfinished run): for measuring
+/// the engine on a disc evolved for hundreds of years (`cargo xtask bench`).
+pub fn resume_realisation(
+    exp: &PlanetExperiment,
+    file_case: &PlanetCase,
+    realisation: usize,
+    seed: u64,
+    out: &Path,
+) -> anyhow::Result<Simulation<2>> {
+    let r = Realisation::of(exp, file_case, realisation, seed, out);
+    let cfg = exp.engine_config(&r.case);
+    let key = CheckpointKey {
+        parameters: &r.fingerprint,
+        code: engine_digest::<2>(&cfg, r.case.switch.build::<2>(r.case.alpha)?)?,
+    };
+    let switch = r.case.switch.build::<2>(r.case.alpha)?;
+    Ok(Simulation::resume(
+        &r.checkpoint,
+        &key,
+        exp.point_masses(),
+        cfg,
+        switch,
+    )?)
 }
 
 /// Runs (or resumes) realisation `realisation` (0-based) of a case: its disc is drawn from
@@ -383,23 +466,19 @@ pub fn run_realisation(
     seed: u64,
     out: &Path,
     resume: bool,
-    stop_after_blocks: Option<usize>,
+    stop_at: StopAt,
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<PlanetCaseResult> {
-    let n = exp.experiment.seeds.max(realisation + 1);
-    let case = &PlanetCase {
-        label: crate::config::realisation_label(&file_case.label, realisation, n),
-        ..file_case.clone()
-    };
-    let seed = crate::rng::realisation_seed(seed, realisation);
-    let mut one = exp.clone();
-    one.experiment.seeds = 1;
-    let fingerprint = format!("{:?}|{:?}|{seed}", one, case);
-    let ckpt_dir = out.join("checkpoints");
+    let Realisation {
+        case,
+        seed,
+        fingerprint,
+        checkpoint: ckpt,
+    } = Realisation::of(exp, file_case, realisation, seed, out);
+    let case = &case;
     let snap_dir = out.join("snapshots");
-    std::fs::create_dir_all(&ckpt_dir)?;
+    std::fs::create_dir_all(out.join("checkpoints"))?;
     std::fs::create_dir_all(&snap_dir)?;
-    let ckpt = ckpt_dir.join(format!("{}.ckpt", crate::validate::file_label(&case.label)));
     let profile_of = |x: &[Vector<2>], m: &[f64]| {
         let pad = 0.2 * (exp.disc.outer_radius - exp.disc.inner_radius);
         surface_density(
@@ -467,7 +546,11 @@ pub fn run_realisation(
                 b as f64 * dt
             )))?;
         }
-        let stop = runner::stop_requested() || stop_after_blocks == Some(this_call);
+        let stop = runner::stop_requested()
+            || stop_at.after_blocks == Some(this_call)
+            || stop_at
+                .years
+                .is_some_and(|y| b as f64 * dt >= y - 1e-9 * dt);
         if b % ck_every == 0 || b == blocks || stop {
             sim.write_checkpoint(&ckpt, &key)?;
         }
@@ -1208,26 +1291,50 @@ pub fn repro(
     let years = exp.physics.duration_years.round() as u64;
     // Cases one after another (each parallel over particles): an interrupted run then has
     // finished cases and at most one partial one.
+    // A failure or a Ctrl-C ends the run; a stop at `--stop-at-years` goes on to the next case.
     let (results, threads) = runner::with_threads(opts.threads, || {
-        let r: anyhow::Result<Vec<_>> = selected
-            .iter()
-            .map(|&(c, k)| {
-                let label = crate::config::realisation_label(&c.label, k, n);
-                run_realisation(
-                    &exp,
-                    c,
-                    k,
-                    seed,
-                    &out,
-                    resume,
-                    None,
-                    &progress.bar(&label, years),
-                )
-            })
-            .collect();
+        let mut r: Vec<anyhow::Result<_>> = Vec::new();
+        for &(c, k) in &selected {
+            let label = crate::config::realisation_label(&c.label, k, n);
+            let one = run_realisation(
+                &exp,
+                c,
+                k,
+                seed,
+                &out,
+                resume,
+                StopAt {
+                    after_blocks: None,
+                    years: opts.stop_at_years,
+                },
+                &progress.bar(&label, years),
+            );
+            let go_on = match &one {
+                Ok(_) => true,
+                Err(e) => e.is::<Interrupted>() && !runner::stop_requested(),
+            };
+            r.push(one);
+            if !go_on {
+                break;
+            }
+        }
         (r, rayon::current_num_threads())
     })?;
-    let results = results?;
+    // `--stop-at-years` stops every case (a Ctrl-C stops the first and runs no other).
+    if opts.stop_at_years.is_some() && !runner::stop_requested() {
+        let mut stopped = Vec::new();
+        for r in &results {
+            match r {
+                Err(e) => match e.downcast_ref::<Interrupted>() {
+                    Some(i) => stopped.push(i.to_string()),
+                    None => anyhow::bail!("{e:#}"),
+                },
+                Ok(r) => stopped.push(format!("case `{}` ran to its end", r.label)),
+            }
+        }
+        return Err(StoppedAt(stopped.join("\n")).into());
+    }
+    let results = results.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
     let e = exp.output.map_extent;
     let cells = exp.output.map_cells;
     // Maps and profiles of the first realisation run of each case.
