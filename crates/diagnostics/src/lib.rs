@@ -4,6 +4,7 @@
 //! - [`profile`]: surface-density profiles Σ(R) in radial bins;
 //! - [`ring`]: the ring-spreading measures (Σ_max, δΣ, its least-squares trend, the radial
 //!   variance and the effective viscosity it implies);
+//! - [`gap`]: a planet's gap in Σ/Σ₀ (trough minima, widths) and Kanagawa et al.'s depth;
 //! - [`dissipation`]: the viscous dissipation split by the term of Π_ij it comes from;
 //! - [`alignment`]: prograde and retrograde linear alignments of close neighbours (δA±);
 //! - [`map`]: SPH interpolation of Σ onto a grid or points;
@@ -12,6 +13,7 @@
 
 pub mod alignment;
 pub mod dissipation;
+pub mod gap;
 pub mod map;
 pub mod periodogram;
 pub mod profile;

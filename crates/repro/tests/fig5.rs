@@ -148,7 +148,7 @@ fn fig5_at_ci_scale() {
         .unwrap()
         .at_scale(Scale::Ci);
     let mut snap = String::from(
-        "case,gap_depth,gap_width,wakes,f_away,f_wake,quadratic_share_away,quadratic_share_wake,accreted\n",
+        "case,gap_floor,width_half_depth,h_at_orbit,gap_depth,gap_width,wakes,f_away,f_wake,quadratic_share_away,quadratic_share_wake,accreted\n",
     );
     for r in &results {
         // Mass is conserved: what is not in the disc was accreted.
@@ -167,9 +167,17 @@ fn fig5_at_ci_scale() {
             assert!(d.linear > 0.0 && d.quadratic > 0.0, "{}: {d:?}", r.label);
             assert!(d.quadratic_unswitched > d.quadratic, "{}: {d:?}", r.label);
         }
+        // The gap's floor is a trough's minimum, no deeper than the lowest bin beside the
+        // orbit and, where both troughs exist, the lower of the two.
+        let gap = n.gap.expect("a new run measures the troughs");
+        let floor = gap.depth().expect("a trough on each side at CI scale");
+        assert!(floor <= gap.inner.unwrap().minimum && floor <= gap.outer.unwrap().minimum);
         snap.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
             r.label,
+            significant(floor, 3),
+            significant(gap.width_half_depth, 3),
+            significant(n.smoothing_length_at_orbit, 3),
             significant(n.gap_depth, 3),
             significant(n.gap_width, 3),
             n.wake_contrast
@@ -404,4 +412,46 @@ fn the_planet_motion_enters_the_fingerprint_only_when_integrated() {
     integrated.planet.motion = repro::planet_disc::PlanetMotion::Integrated;
     let text = format!("{:?}", integrated.planet);
     assert!(text.contains("motion: Integrated"), "{text}");
+}
+
+/// What would go silent or fail only at the end of a long run is refused before it: a wake
+/// circle outside the disc (no gas on it: its contrast is 0/0), a map that does not reach
+/// the disc, or cells too coarse to resolve it (the Σ maps come out empty). Each error
+/// names the field and its allowed range.
+#[test]
+fn check_refuses_wakes_outside_the_disc_and_maps_that_miss_it() {
+    let file = root().join("experiments/fig5.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    assert!(repro::validate::check_text(&text, &file).is_ok());
+    for (from, to, field) in [
+        (
+            "wake_radii = [8.5,",
+            "wake_radii = [3.0,",
+            "output.wake_radii[0]",
+        ),
+        (
+            "9.0, 11.0, 11.5]",
+            "9.0, 11.0, 15.5]",
+            "output.wake_radii[3]",
+        ),
+        ("map_extent = 16.0", "map_extent = 4.0", "output.map_extent"),
+        ("map_cells = 300", "map_cells = 16", "output.map_cells"),
+    ] {
+        assert!(text.contains(from), "{from}");
+        // 16 cells over [-16, 16]² au are 2 au wide, within a quarter of the disc's 10 au:
+        // over [-100, 100]² they are 12.5 au, wider than the disc.
+        let bad = text
+            .replacen(from, to, 1)
+            .replacen("map_cells = 16", "map_cells = 16\nmap_extent = 100.0", 1)
+            .replacen("map_extent = 16.0", "", usize::from(to == "map_cells = 16"));
+        let err = repro::validate::check_text(&bad, &file)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(field), "{to}: {err}");
+        assert!(err.contains("fig5.toml"), "{to}: {err}");
+        assert!(
+            err.contains("allowed") || err.contains("at least") || err.contains("each in"),
+            "{to}: {err}"
+        );
+    }
 }

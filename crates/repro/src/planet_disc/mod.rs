@@ -185,11 +185,38 @@ impl PlanetExperiment {
         c.count("output.map_cells", o.map_cells, 16, 4096)?;
         c.positive_up_to("output.map_extent", o.map_extent, 1e5)?;
         c.count("output.profile_bins", o.profile_bins, 1, 100_000)?;
+        // The maps must reach the disc and resolve its width, or they come out empty at the
+        // end of the run; a wake circle outside the disc has no gas to compare (its
+        // contrast would be 0/0).
+        let d = &self.disc;
+        c.real(
+            "output.map_extent",
+            o.map_extent,
+            o.map_extent > d.inner_radius,
+            &format!(
+                "(disc.inner_radius = {} au, 1e5] au, to reach the disc",
+                d.inner_radius
+            ),
+        )?;
+        let widest = (d.outer_radius - d.inner_radius) / 4.0;
+        c.real(
+            "output.map_cells",
+            o.map_cells as f64,
+            2.0 * o.map_extent / o.map_cells as f64 <= widest,
+            &format!(
+                "at least {} for output.map_extent = {} au (cells no wider than a quarter of the disc's width, {widest} au)",
+                (2.0 * o.map_extent / widest).ceil(),
+                o.map_extent
+            ),
+        )?;
         c.each(
             "output.wake_radii",
             &o.wake_radii,
-            |r| r > 0.0 && r <= o.map_extent,
-            "each in (0, output.map_extent]",
+            |r| r >= d.inner_radius && r <= d.outer_radius && r <= o.map_extent,
+            &format!(
+                "each in [disc.inner_radius, disc.outer_radius] = [{}, {}] au and ≤ output.map_extent",
+                d.inner_radius, d.outer_radius
+            ),
         )?;
         c.count("output.wake_radii (length)", o.wake_radii.len(), 0, 100)?;
         c.labels(self.cases.iter().map(|k| k.label.as_str()))?;
@@ -629,6 +656,16 @@ pub struct PlanetNumbers {
     pub dissipation_away: DissipationSplit,
     #[serde(default)]
     pub dissipation_wake: DissipationSplit,
+    /// The gap as planet-disc papers measure it ([`diagnostics::gap`]) on the same Σ/Σ₀:
+    /// troughs searched within 5 R_H of the orbit; `None` in a record written before it
+    /// was measured.
+    #[serde(default)]
+    pub gap: Option<diagnostics::gap::Gap>,
+    /// Mean smoothing length (au) of the particles in the radial bin of the orbit, outside
+    /// 2 R_H of the planet (the resolution at which the gap is resolved); 0 in a record
+    /// written before it was measured.
+    #[serde(default)]
+    pub smoothing_length_at_orbit: f64,
 }
 
 /// Where a particle at `x` is, for the numbers: away from the planet at `planet` (more than
@@ -676,22 +713,25 @@ pub fn dissipation_at_end(
 /// Σ(R) on `edges` without the gas within `radius` of `centre`, each annulus's area
 /// reduced by the part of that disc inside it (counted on a 200 × 200 grid over the disc):
 /// the azimuthal average of the disc itself, without the gas bound to the planet, which
-/// would read as a spike at the planet's radius where the gap is.
+/// would read as a spike at the planet's radius where the gap is. Also returns the
+/// particles counted in each bin.
 fn sigma_without(
     edges: &[f64],
     position: &[Vector<2>],
     mass: &[f64],
     centre: &Vector<2>,
     radius: f64,
-) -> Vec<f64> {
+) -> (Vec<f64>, Vec<u64>) {
     let bins = edges.len() - 1;
     let bin_of = |r: f64| edges.windows(2).position(|w| w[0] <= r && r < w[1]);
     let mut m = vec![0.0; bins];
+    let mut count = vec![0u64; bins];
     for (x, &mi) in position.iter().zip(mass) {
         if (x - centre).norm() > radius
             && let Some(k) = bin_of(x.norm())
         {
             m[k] += mi;
+            count[k] += 1;
         }
     }
     let cells = 200;
@@ -710,48 +750,13 @@ fn sigma_without(
             }
         }
     }
-    (0..bins)
+    let sigma = (0..bins)
         .map(|k| {
             let area = std::f64::consts::PI * (edges[k + 1].powi(2) - edges[k].powi(2));
             m[k] / (area - cut[k]).max(1e-300)
         })
-        .collect()
-}
-
-/// Width (au) of the gap in `ratio` = Σ/Σ₀ on `edges` about the orbit `a`: from the inner
-/// edge of the trough inside the orbit to the outer edge of the trough outside it, a trough
-/// being a run of bins with Σ/Σ₀ < 1/2 that begins within `co_orbital` of `a`; the bins
-/// between the troughs count as gap whatever their Σ (gas on horseshoe orbits and about the
-/// planet fills them). 0 if there is no trough on either side.
-fn gap_width(edges: &[f64], ratio: &[f64], a: f64, co_orbital: f64) -> f64 {
-    let centre = |k: usize| 0.5 * (edges[k] + edges[k + 1]);
-    let near = |k: usize| (centre(k) - a).abs() <= co_orbital;
-    let below = |k: usize| ratio[k] < 0.5;
-    let Some(k_p) = edges.windows(2).position(|w| w[0] <= a && a < w[1]) else {
-        return 0.0;
-    };
-    // Inner trough: the nearest bin below 1/2 at or inside k_p within the co-orbital zone,
-    // then inwards while below.
-    let inner = (0..=k_p).rev().take_while(|&k| near(k)).find(|&k| below(k));
-    let outer = (k_p..ratio.len())
-        .take_while(|&k| near(k))
-        .find(|&k| below(k));
-    if inner.is_none() && outer.is_none() {
-        return 0.0;
-    }
-    let lo = inner.map_or(k_p, |mut k| {
-        while k > 0 && below(k - 1) {
-            k -= 1;
-        }
-        k
-    });
-    let hi = outer.map_or(k_p, |mut k| {
-        while k + 1 < ratio.len() && below(k + 1) {
-            k += 1;
-        }
-        k
-    });
-    edges[hi + 1] - edges[lo]
+        .collect();
+    (sigma, count)
 }
 
 /// Gap, wakes and AV multiplier of a case. The gap is measured on Σ(R) without the gas
@@ -769,7 +774,7 @@ pub fn numbers(
 ) -> PlanetNumbers {
     let (_, hill) = exp.planet_mass_and_hill_radius();
     let a = exp.planet.orbit_radius;
-    let sigma_disc = sigma_without(&end.edges, &p.position, &p.mass, &planet, 2.0 * hill);
+    let (sigma_disc, counts) = sigma_without(&end.edges, &p.position, &p.mass, &planet, 2.0 * hill);
     let ratio: Vec<f64> = sigma_disc
         .iter()
         .zip(&start.sigma)
@@ -781,7 +786,17 @@ pub fn numbers(
         .position(|w| w[0] <= a && a < w[1])
         .unwrap_or(0);
     let gap_depth = ratio[k_p];
-    let gap_width = gap_width(&end.edges, &ratio, a, 2.0 * hill);
+    let gap_width = diagnostics::gap::width_below(&end.edges, &ratio, a, 2.0 * hill, 0.5);
+    let gap = diagnostics::gap::measure(&end.edges, &ratio, &counts, a, 5.0 * hill, 2.0 * hill);
+    let (lo, hi) = (end.edges[k_p], end.edges[k_p + 1]);
+    let at_orbit: Vec<f64> = (0..p.len())
+        .filter(|&i| {
+            let r = p.position[i].norm();
+            lo <= r && r < hi && (p.position[i] - planet).norm() > 2.0 * hill
+        })
+        .map(|i| p.smoothing_length[i])
+        .collect();
+    let smoothing_length_at_orbit = at_orbit.iter().sum::<f64>() / at_orbit.len().max(1) as f64;
     let phi_samples = 720;
     let wake_contrast = exp
         .output
@@ -827,6 +842,8 @@ pub fn numbers(
         multiplier_wake: wake / n_wake.max(1) as f64,
         dissipation_away: DissipationSplit::default(),
         dissipation_wake: DissipationSplit::default(),
+        gap: Some(gap),
+        smoothing_length_at_orbit,
     }
 }
 
@@ -1105,9 +1122,59 @@ pub fn markdown(exp: &PlanetExperiment, results: &[PlanetCaseResult], scale: Sca
                 .unwrap_or_default()
         ));
     }
+    s.push_str(&gap_markdown(exp, results));
     s.push_str(&dissipation_markdown(results));
     s.push_str(&ensemble_markdown(exp, results));
     s.push_str("\nGap depth: Σ/Σ₀ in the radial bin of the planet's orbit (azimuthal average without the gas within 2 R_H of the planet, which is bound to it; Σ₀ the initial profile); gap width: from the inner edge of the trough inside the orbit to the outer edge of the trough outside it (troughs: runs of bins with Σ/Σ₀ < 1/2 that begin within 2 R_H of the orbit; the co-orbital bins between them count as gap whatever their Σ). Wake contrast: the largest over the mean Σ along a circle. Mean f: the AV multiplier of particles more than 3 au from the planet and 2 au from its orbit (away), and within 3 au of the planet outside 2 R_H (wake). Engine time: the seconds the engine spent stepping the case since t = 0, summed over the runs that resumed it (a part resumed from a checkpoint that kept no timings is left out, and updates/s is over the timed updates); mean active fraction: of the blocks this process ran.\n");
+    s
+}
+
+/// The aspect ratio H/R = c/(Ω R) of the isothermal disc at the planet's orbit, Ω the
+/// Keplerian angular velocity about the star.
+pub fn aspect_ratio_at_orbit(exp: &PlanetExperiment) -> f64 {
+    let c =
+        units::isothermal_sound_speed(exp.physics.temperature, exp.physics.mean_molecular_weight);
+    let a = exp.planet.orbit_radius;
+    c / (exp.disc.star_mass / a).sqrt()
+}
+
+/// The gap as planet-disc papers measure it ([`diagnostics::gap`]), one row per case.
+fn gap_markdown(exp: &PlanetExperiment, results: &[PlanetCaseResult]) -> String {
+    let (_, hill) = exp.planet_mass_and_hill_radius();
+    let h_over_r = aspect_ratio_at_orbit(exp);
+    let mut s = format!(
+        "\n## The gap's troughs (at the end)\n\nH/R = {h_over_r:.4} at the orbit (H = {:.3} au); troughs searched within 5 R_H = {:.2} au of the orbit.\n\n| case | inner trough Σ/Σ₀ | at R (au) | particles in its bin | outer trough Σ/Σ₀ | at R (au) | particles in its bin | gap floor (lower trough) | width Σ/Σ₀ < 1/2 (au) | width at half depth (au) | h at R_p (au) | h/H at R_p |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        h_over_r * exp.planet.orbit_radius,
+        5.0 * hill
+    );
+    let trough = |t: Option<diagnostics::gap::Trough>| match t {
+        Some(t) => format!("{:.3} | {:.2} | {}", t.minimum, t.radius, t.particles),
+        None => "— | — | —".to_owned(),
+    };
+    for r in results {
+        let n = &r.numbers;
+        let Some(g) = n.gap else {
+            s.push_str(&format!(
+                "| {} | not in this record (tabulate from the final checkpoint) |||||||||||\n",
+                r.label
+            ));
+            continue;
+        };
+        let h = n.smoothing_length_at_orbit;
+        s.push_str(&format!(
+            "| {}{} | {} | {} | {} | {:.2} | {:.2} | {:.3} | {:.3} |\n",
+            r.label,
+            if r.ours { " (ours)" } else { "" },
+            trough(g.inner),
+            trough(g.outer),
+            g.depth().map_or("—".to_owned(), |d| format!("{d:.3}")),
+            g.width_half_sigma0,
+            g.width_half_depth,
+            h,
+            h / (h_over_r * exp.planet.orbit_radius),
+        ));
+    }
+    s.push_str("\nTroughs: the lowest bin of Σ/Σ₀ (the same azimuthal average as the gap depth, without the gas within 2 R_H of the planet) inside and outside the orbit's bin; the gap floor is the lower of the two, the depth planet-disc papers quote (Kanagawa et al. 2015), where Σ/Σ₀ at R_p is the co-orbital region's. Width at half depth: where Σ/Σ₀ < (1 + floor)/2, counted as the gap width is. Particles: how many sample the trough's bin (its Σ/Σ₀ is uncertain by about one over their square root). h at R_p: the mean smoothing length in the orbit's bin outside 2 R_H.\n");
     s
 }
 
@@ -1165,6 +1232,30 @@ impl crate::ensemble::Realised for PlanetCaseResult {
 /// With several realisations: each case's numbers as mean ± standard error, and the paper's
 /// ordering of B and NK judged on the paired differences of the wake contrasts. Nothing for
 /// one realisation.
+/// A trough's minimum, radius and particles, NaN where the record has none.
+fn trough_of(
+    r: &PlanetCaseResult,
+    side: impl Fn(&diagnostics::gap::Gap) -> Option<diagnostics::gap::Trough>,
+) -> (f64, f64, f64) {
+    r.numbers
+        .gap
+        .as_ref()
+        .and_then(side)
+        .map_or((f64::NAN, f64::NAN, f64::NAN), |t| {
+            (t.minimum, t.radius, t.particles as f64)
+        })
+}
+
+/// The gap floor ([`diagnostics::gap::Gap::depth`]), NaN where the record has none.
+pub fn gap_floor(r: &PlanetCaseResult) -> f64 {
+    r.numbers.gap.and_then(|g| g.depth()).unwrap_or(f64::NAN)
+}
+
+/// The gap's width at half depth, NaN where the record has none.
+pub fn width_half_depth(r: &PlanetCaseResult) -> f64 {
+    r.numbers.gap.map_or(f64::NAN, |g| g.width_half_depth)
+}
+
 fn ensemble_markdown(exp: &PlanetExperiment, results: &[PlanetCaseResult]) -> String {
     use crate::ensemble::{Measure, by_case, cell, orderings_markdown, values};
     let groups = by_case(results);
@@ -1178,11 +1269,13 @@ fn ensemble_markdown(exp: &PlanetExperiment, results: &[PlanetCaseResult]) -> St
     for r in &exp.output.wake_radii {
         s.push_str(&format!(" wake max/mean at {r} au |"));
     }
-    s.push_str(" mean f away | mean f in wake |\n|---|---|---|");
+    s.push_str(
+        " gap floor | width at half depth (au) | mean f away | mean f in wake |\n|---|---|---|",
+    );
     for _ in &exp.output.wake_radii {
         s.push_str("---|");
     }
-    s.push_str("---|---|\n");
+    s.push_str("---|---|---|---|\n");
     let f3 = |v: f64| format!("{v:.3}");
     for g in &groups {
         s.push_str(&format!(
@@ -1204,7 +1297,9 @@ fn ensemble_markdown(exp: &PlanetExperiment, results: &[PlanetCaseResult]) -> St
             ));
         }
         s.push_str(&format!(
-            " {} | {} |\n",
+            " {} | {} | {} | {} |\n",
+            cell(&values(g, gap_floor), f3),
+            cell(&values(g, width_half_depth), |v| format!("{v:.2}")),
             cell(
                 &values(g, |r: &PlanetCaseResult| r.numbers.multiplier_away),
                 f3
@@ -1431,6 +1526,17 @@ pub fn repro(
     columns.extend([
         number("gap_depth", &|r| r.numbers.gap_depth),
         number("gap_width_au", &|r| r.numbers.gap_width),
+        number("gap_floor", &gap_floor),
+        number("gap_width_half_depth_au", &width_half_depth),
+        number("trough_inner", &|r| trough_of(r, |g| g.inner).0),
+        number("trough_inner_radius_au", &|r| trough_of(r, |g| g.inner).1),
+        number("trough_inner_particles", &|r| trough_of(r, |g| g.inner).2),
+        number("trough_outer", &|r| trough_of(r, |g| g.outer).0),
+        number("trough_outer_radius_au", &|r| trough_of(r, |g| g.outer).1),
+        number("trough_outer_particles", &|r| trough_of(r, |g| g.outer).2),
+        number("smoothing_length_at_orbit_au", &|r| {
+            r.numbers.smoothing_length_at_orbit
+        }),
         number("mean_multiplier_away", &|r| r.numbers.multiplier_away),
         number("mean_multiplier_wake", &|r| r.numbers.multiplier_wake),
         number("dissipation_linear_away", &|r| {
@@ -1513,7 +1619,7 @@ pub fn repro(
 
 #[cfg(test)]
 mod tests {
-    use super::{gap_width, resume_years};
+    use super::resume_years;
 
     #[test]
     fn a_resume_time_prints_as_the_checkpoint_time() {
@@ -1522,30 +1628,5 @@ mod tests {
         assert_ne!(t, 212.0);
         assert_eq!(format!("{}", resume_years(t)), "212");
         assert_eq!(format!("{}", resume_years(152.5)), "152.5");
-    }
-
-    /// Unit bins on [0, 20], the orbit in bin 10 (a = 10.5), co-orbital zone ±1.5 au.
-    fn width(low: &[(usize, f64)]) -> f64 {
-        let edges: Vec<f64> = (0..=20).map(f64::from).collect();
-        let mut ratio = vec![1.0; 20];
-        for &(k, v) in low {
-            ratio[k] = v;
-        }
-        gap_width(&edges, &ratio, 10.5, 1.5)
-    }
-
-    #[test]
-    fn the_gap_spans_both_troughs_and_the_co_orbital_bins_between() {
-        // Troughs at 8-9 and 11-12 about a co-orbital bin at 0.52: 8 to 13 au.
-        let both = [(8, 0.3), (9, 0.4), (10, 0.52), (11, 0.4), (12, 0.3)];
-        assert_eq!(width(&both), 5.0);
-        // The same with the orbit's bin below 1/2: one run, the same width.
-        let run = [(8, 0.3), (9, 0.4), (10, 0.45), (11, 0.4), (12, 0.3)];
-        assert_eq!(width(&run), 5.0);
-        // One trough, outside: from the orbit's bin to its outer edge.
-        assert_eq!(width(&[(11, 0.4), (12, 0.3)]), 3.0);
-        // No trough, or one that begins beyond the co-orbital zone: no gap.
-        assert_eq!(width(&[]), 0.0);
-        assert_eq!(width(&[(13, 0.3), (14, 0.3)]), 0.0);
     }
 }
