@@ -192,3 +192,79 @@ fn a_member_with_several_realisations_enters_as_its_mean_and_paired_scatter() {
     );
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// `[study.calibration]`: each case's gap floor beside Kanagawa et al. (2015)'s depth with
+/// α_SS from the calibration table's row, as measured and scaled to the member's h at R_p.
+#[test]
+fn the_calibration_sets_kanagawas_depth_beside_the_gap_floor() {
+    let dir =
+        std::env::temp_dir().join(format!("sph-av-test-resolution-kan-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    for (name, particles) in [("n1", 1000u64), ("n2", 2000)] {
+        let d = dir.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("run.toml"), "scale = \"paper\"\n").unwrap();
+        let mut frame = df!(
+            "case" => ["B", "NK"],
+            "gap_depth" => [0.5, 0.5],
+            "gap_floor" => [0.30, 0.25],
+            "smoothing_length_at_orbit_au" => [0.2, 0.2],
+            "particles" => [particles, particles],
+        )
+        .unwrap();
+        ParquetWriter::new(std::fs::File::create(d.join(format!("{name}.parquet"))).unwrap())
+            .finish(&mut frame)
+            .unwrap();
+        // The member's experiment file: the study reads q and H/R from it.
+        std::fs::create_dir_all(dir.join("experiments")).unwrap();
+        std::fs::copy(
+            root().join("experiments/fig5.toml"),
+            dir.join(format!("experiments/{name}.toml")),
+        )
+        .unwrap();
+    }
+    // The calibration: B's ring α_SS 4e-3 at h̄ = 0.1 au, NK's 0 (no viscosity measured).
+    std::fs::create_dir_all(dir.join("ring")).unwrap();
+    let mut ring = df!(
+        "case" => ["α=1.0 B", "α=1.0 NK"],
+        "alpha_ss" => [4e-3, -2e-5],
+        "mean_smoothing_length_au" => [0.1, 0.1],
+    )
+    .unwrap();
+    ParquetWriter::new(std::fs::File::create(dir.join("ring/ring.parquet")).unwrap())
+        .finish(&mut ring)
+        .unwrap();
+    let file = study(&dir, &["n1", "n2"]);
+    let mut text = std::fs::read_to_string(&file).unwrap();
+    text.push_str(
+        "[study.calibration]\ntable = \"ring\"\nrows = { B = \"α=1.0 B\", NK = \"α=1.0 NK\" }\n",
+    );
+    std::fs::write(&file, text).unwrap();
+    let opts = RunOptions {
+        scale: Scale::Paper,
+        out: Some(dir.join("out")),
+        progress: false,
+        ..Default::default()
+    };
+    let md = repro::resolution::repro(&file, &dir, &opts).unwrap();
+    // q = 1 M_J / 1 M_sun, H/R = 0.0199 at 10 au and 10 K: K = q² (H/R)⁻⁵ / α.
+    let exp = repro::planet_disc::PlanetExperiment::parse(
+        &std::fs::read_to_string(root().join("experiments/fig5.toml")).unwrap(),
+        &root().join("experiments/fig5.toml"),
+    )
+    .unwrap();
+    let q = exp.planet_mass_and_hill_radius().0;
+    let hr = repro::planet_disc::aspect_ratio_at_orbit(&exp);
+    let depth = |alpha: f64| 1.0 / (1.0 + 0.04 * q * q * hr.powi(-5) / alpha);
+    let row = format!(
+        "| B | α=1.0 B | 4.000e-3 | 0.1000 | 1000 | {q:.3e} | {hr:.4} | 0.2000 | 8.000e-3 | 0.300 | {:.2e} | {:.2e} |",
+        depth(4e-3),
+        depth(8e-3)
+    );
+    assert!(md.contains(&row), "{row}\n{md}");
+    // NK's ring measured no viscosity: no estimate.
+    assert!(md.contains("| NK | α=1.0 NK | -2.000e-5 |"), "{md}");
+    assert!(md.contains("| 0.250 | — | — |"), "{md}");
+    assert!(dir.join("out/gap_profiles.png").exists() && dir.join("out/against_n.svg").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}

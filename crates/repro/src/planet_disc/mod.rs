@@ -666,6 +666,11 @@ pub struct PlanetNumbers {
     /// written before it was measured.
     #[serde(default)]
     pub smoothing_length_at_orbit: f64,
+    /// Σ/Σ₀ on `profile_end`'s bins without the gas within 2 R_H of the planet, what the gap
+    /// numbers are measured on (NaN where Σ₀ = 0); empty in a record written before it was
+    /// kept.
+    #[serde(default)]
+    pub gap_profile: Vec<f64>,
 }
 
 /// Where a particle at `x` is, for the numbers: away from the planet at `planet` (more than
@@ -844,6 +849,7 @@ pub fn numbers(
         dissipation_wake: DissipationSplit::default(),
         gap: Some(gap),
         smoothing_length_at_orbit,
+        gap_profile: ratio,
     }
 }
 

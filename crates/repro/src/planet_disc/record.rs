@@ -102,6 +102,16 @@ pub fn read(path: &Path, key: &CheckpointKey) -> anyhow::Result<PlanetCaseResult
     Ok(record.result)
 }
 
+/// The result a record holds, whatever its key: for reading a finished folder's numbers and
+/// profiles (the resolution study's plots), never for resuming a run.
+pub fn read_any(path: &Path) -> anyhow::Result<PlanetCaseResult> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let record: Record = toml::from_str(&text)
+        .with_context(|| format!("{}: not a planet-disc case record", path.display()))?;
+    Ok(record.result)
+}
+
 /// `Vector<2>` as `[x, y]` (nalgebra is built without serde here).
 pub(super) mod xy {
     use serde::{Deserialize, Deserializer, Serialize, Serializer};

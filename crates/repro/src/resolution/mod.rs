@@ -8,7 +8,12 @@
 //! resolution grows. A member run with several realisations (`seeds = N`) enters as the
 //! mean over them with its standard error, and its difference of the pair as the mean
 //! paired difference with the verdict on its 95 % interval (as the ensembles judge the
-//! paper's orderings, [`crate::ensemble`]).
+//! paper's orderings, [`crate::ensemble`]). With `[study.calibration]` it sets each
+//! switch's gap floor beside the depth of Kanagawa et al. (2015) ([`calibration`]); it
+//! draws the members' Σ/Σ₀ profiles and every quantity against N ([`plots`]).
+
+pub mod calibration;
+mod plots;
 
 use crate::config::{ConfigError, Meta};
 use crate::ensemble::{cell, paired_values};
@@ -32,6 +37,9 @@ pub struct Study {
     pub results: PathBuf,
     /// The two case labels whose difference is followed across N.
     pub compare: [String; 2],
+    /// Each switch's α_SS for Kanagawa et al.'s depth (optional).
+    #[serde(default)]
+    pub calibration: Option<calibration::Calibration>,
 }
 
 fn default_results() -> PathBuf {
@@ -60,6 +68,10 @@ impl Validate for ResolutionExperiment {
                 )
             })?;
         }
+        if let Some(cal) = &self.study.calibration {
+            c.name(&cal.table)?;
+            c.count("study.calibration.rows (length)", cal.rows.len(), 1, 100)?;
+        }
         let [a, b] = &self.study.compare;
         if a == b {
             return Err(c.invalid(
@@ -80,11 +92,31 @@ pub fn parse(text: &str, file: &Path) -> Result<ResolutionExperiment, ConfigErro
     crate::validate::parse_validated(text, file)
 }
 
-/// The quantities of the members' tables the study follows: column, and how the table
-/// names it.
-const QUANTITIES: [(&str, &str); 5] = [
+/// The gap's quantities of the members' tables: column, and how the table names it; the
+/// wake contrasts follow them, then [`QUANTITIES`].
+const GAP_QUANTITIES: [(&str, &str); 9] = [
     ("gap_depth", "gap depth Σ/Σ₀ at R_p"),
-    ("gap_width_au", "gap width (au)"),
+    ("gap_floor", "gap floor Σ/Σ₀ (lower trough)"),
+    ("trough_inner", "inner trough Σ/Σ₀"),
+    ("trough_outer", "outer trough Σ/Σ₀"),
+    (
+        "trough_inner_particles",
+        "particles in the inner trough's bin",
+    ),
+    (
+        "trough_outer_particles",
+        "particles in the outer trough's bin",
+    ),
+    ("gap_width_au", "gap width Σ/Σ₀ < 1/2 (au)"),
+    ("gap_width_half_depth_au", "gap width at half depth (au)"),
+    (
+        "smoothing_length_at_orbit_au",
+        "smoothing length at R_p (au)",
+    ),
+];
+
+/// The other quantities the study follows.
+const QUANTITIES: [(&str, &str); 3] = [
     (
         "mean_multiplier_away",
         "mean AV multiplier away from the planet",
@@ -141,9 +173,13 @@ impl Member {
         })
     }
 
-    /// `column` of `case`'s rows: (realisation, value), in order of realisation.
+    /// `column` of `case`'s rows: (realisation, value), in order of realisation; none if the
+    /// table has no such column (a member tabulated before the quantity was measured).
     fn values(&self, case: &str, column: &str) -> anyhow::Result<Vec<(usize, f64)>> {
-        let c = self.frame.column(column)?.cast(&DataType::Float64)?;
+        let Ok(c) = self.frame.column(column) else {
+            return Ok(Vec::new());
+        };
+        let c = c.cast(&DataType::Float64)?;
         let c = c.f64()?;
         let mut out: Vec<(usize, f64)> = self
             .file_cases
@@ -237,11 +273,16 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
             }
         }
     }
-    let mut quantities: Vec<(String, String)> = QUANTITIES
-        .iter()
-        .map(|(c, n)| (c.to_string(), n.to_string()))
-        .collect();
-    quantities.splice(2..2, wake_columns(&members[0].frame));
+    let own = |list: &[(&str, &str)]| -> Vec<(String, String)> {
+        list.iter()
+            .map(|(c, n)| (c.to_string(), n.to_string()))
+            .collect()
+    };
+    let mut quantities = own(&GAP_QUANTITIES);
+    quantities.extend(wake_columns(&members[0].frame));
+    quantities.extend(own(&QUANTITIES));
+    // A quantity no member's table has (tables made before it was measured) is left out.
+    quantities.retain(|(c, _)| members.iter().any(|m| m.frame.column(c).is_ok()));
     let counts: Vec<usize> = members.iter().map(Member::realisation_count).collect();
     let several = counts.iter().any(|&n| n > 1);
 
@@ -328,12 +369,60 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
     } else {
         "\nOne realisation at each N: a difference that keeps its sign is a finding only where it is larger than the scatter between realisations, which this study does not measure.\n"
     });
+    if let Some(cal) = &exp.study.calibration {
+        md.push_str(&kanagawa_markdown(&exp, cal, &members, root, &results)?);
+    }
     let out = opts.output_dir(root, &exp.experiment.name);
     crate::validate::writable_dir(&out)?;
+    plots::draw(&out, &members, &results, &cases, &quantities)?;
+    md.push_str(
+        "\n![Σ/Σ₀ of each switch at each N](gap_profiles.png)\n\n![Each quantity against N](against_n.png)\n\nProfiles: Σ/Σ₀ at the end without the gas within 2 R_H of the planet, the first realisation of each case (from the members' `records/`; a record written before that profile was kept gives the whole Σ/Σ₀, the planet's gas a spike at R_p). Against N: the mean over a member's realisations with its standard error as the bar.\n"
+    );
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     let mut frame = rows.frame()?;
     crate::report::write_frame(&mut frame, &out, &exp.experiment.name)?;
     Ok(md)
+}
+
+/// The gap floor of each calibrated case at each N beside Kanagawa et al. (2015)'s depth
+/// under both readings of its α_SS ([`calibration`]).
+fn kanagawa_markdown(
+    exp: &ResolutionExperiment,
+    cal: &calibration::Calibration,
+    members: &[Member],
+    root: &Path,
+    results: &Path,
+) -> anyhow::Result<String> {
+    let rows = cal.read(results)?;
+    let mut s = format!(
+        "\n## The gap floor against Kanagawa et al. (2015)\n\nΣ_min/Σ₀ = 1/(1 + 0.04 K), K = q² (H/R)⁻⁵ α_SS⁻¹, with each switch's α_SS from `{}` (the ring at the planet's orbit in the same gas): as measured there (at the ring's h̄), and scaled to the disc's smoothing length at R_p (ν = α c h/K). \"—\": the row measured no viscosity (α_SS ≤ 0), where the formula's gap is empty.\n\n| case | row of `{}` | α_SS (ring) | ring h̄ (au) | N | q | H/R | h at R_p (au) | α_SS at that h | floor ours | Kanagawa (α_SS of the ring) | Kanagawa (α_SS at h) |\n|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+        cal.table, cal.table
+    );
+    let mean = |v: &[(usize, f64)]| Ensemble::of(&v.iter().map(|p| p.1).collect::<Vec<_>>()).mean;
+    let depth = |d: Option<f64>| d.map_or("—".to_owned(), |d| format!("{d:.2e}"));
+    for (label, (row, ring)) in &rows {
+        for (m, name) in members.iter().zip(&exp.study.members) {
+            let file = root.join("experiments").join(format!("{name}.toml"));
+            let text = std::fs::read_to_string(&file)
+                .with_context(|| format!("reading {}", file.display()))?;
+            let planet = crate::planet_disc::PlanetExperiment::parse(&text, &file)?;
+            let (mp, _) = planet.planet_mass_and_hill_radius();
+            let q = mp / planet.disc.star_mass;
+            let h_over_r = crate::planet_disc::aspect_ratio_at_orbit(&planet);
+            let h = mean(&m.values(label, "smoothing_length_at_orbit_au")?);
+            let floor = mean(&m.values(label, "gap_floor")?);
+            let scaled = ring.at_smoothing_length(h);
+            s.push_str(&format!(
+                "| {label} | {row} | {:.3e} | {:.4} | {} | {q:.3e} | {h_over_r:.4} | {h:.4} | {scaled:.3e} | {floor:.3} | {} | {} |\n",
+                ring.alpha_ss,
+                ring.smoothing_length,
+                m.particles,
+                depth(diagnostics::gap::kanagawa_depth(q, h_over_r, ring.alpha_ss)),
+                depth(diagnostics::gap::kanagawa_depth(q, h_over_r, scaled)),
+            ));
+        }
+    }
+    Ok(s)
 }
 
 /// The study's table: one row per (quantity, case, member), the mean over the member's
