@@ -666,11 +666,11 @@ pub struct PlanetNumbers {
     /// written before it was measured.
     #[serde(default)]
     pub smoothing_length_at_orbit: f64,
-    /// Σ/Σ₀ on `profile_end`'s bins without the gas within 2 R_H of the planet, what the gap
-    /// numbers are measured on (NaN where Σ₀ = 0); empty in a record written before it was
-    /// kept.
+    /// Σ (M_sun/au²) on `profile_end`'s bins without the gas within 2 R_H of the planet:
+    /// over `profile_start` it is the Σ/Σ₀ the gap numbers are measured on; empty in a
+    /// record written before it was kept.
     #[serde(default)]
-    pub gap_profile: Vec<f64>,
+    pub sigma_without_planet: Vec<f64>,
 }
 
 /// Where a particle at `x` is, for the numbers: away from the planet at `planet` (more than
@@ -849,7 +849,7 @@ pub fn numbers(
         dissipation_wake: DissipationSplit::default(),
         gap: Some(gap),
         smoothing_length_at_orbit,
-        gap_profile: ratio,
+        sigma_without_planet: sigma_disc,
     }
 }
 

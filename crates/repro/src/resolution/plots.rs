@@ -93,15 +93,16 @@ pub(super) fn draw(
 
 type Profiles = [(u64, Vec<PlanetCaseResult>)];
 
-/// Σ/Σ₀ of a case without the planet's gas (`gap_profile`), or, from a record written
-/// before that was kept, of the whole profile (the planet's gas a spike at R_p).
+/// Σ/Σ₀ of a case without the planet's gas (`sigma_without_planet`), or, from a record
+/// written before that was kept, of the whole profile (the planet's gas a spike at R_p);
+/// NaN where Σ₀ = 0.
 fn ratio_of(r: &PlanetCaseResult) -> Vec<f64> {
-    if !r.numbers.gap_profile.is_empty() {
-        return r.numbers.gap_profile.clone();
-    }
-    r.profile_end
-        .sigma
-        .iter()
+    let end = if r.numbers.sigma_without_planet.is_empty() {
+        &r.profile_end.sigma
+    } else {
+        &r.numbers.sigma_without_planet
+    };
+    end.iter()
         .zip(&r.profile_start.sigma)
         .map(|(&s, &s0)| if s0 > 0.0 { s / s0 } else { f64::NAN })
         .collect()
