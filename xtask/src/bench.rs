@@ -387,20 +387,10 @@ fn disc_3d_phantom_steps(o: Options) -> anyhow::Result<Timing> {
 /// with a few per cent of the particles active in a substep.
 fn planet_2d(o: Options) -> anyhow::Result<Timing> {
     let Options { quick, scheme, .. } = o;
-    use repro::planet_disc::PlanetExperiment;
-    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../experiments/fig5.toml");
-    let text =
-        std::fs::read_to_string(&file).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
-    let mut exp = PlanetExperiment::parse(&text, &file)?;
+    let (_, mut exp, case) = planet_file_and_case_b("fig5")?;
     exp.disc.particles = if quick { 20_000 } else { 200_000 };
     exp.numerics.point_mass_forces = scheme.forces;
     exp.numerics.courant_signal = scheme.signal;
-    let case = exp
-        .cases
-        .iter()
-        .find(|c| c.label == "B")
-        .ok_or_else(|| anyhow::anyhow!("{}: no case labelled B", file.display()))?
-        .clone();
     let (pos, vel, mass) = repro::ic::power_law_disc(&exp.disc, exp.experiment.seed);
     let h0 = repro::ic::disc_initial_h(&exp.disc, exp.numerics.neighbours);
     let mut sim = Simulation::new(
@@ -420,6 +410,32 @@ fn planet_2d(o: Options) -> anyhow::Result<Timing> {
     )
 }
 
+/// `experiments/<stem>.toml` of the project, parsed, and its case B.
+fn planet_file_and_case_b(
+    stem: &str,
+) -> anyhow::Result<(
+    std::path::PathBuf,
+    repro::planet_disc::PlanetExperiment,
+    repro::planet_disc::PlanetCase,
+)> {
+    let file = project_root().join(format!("experiments/{stem}.toml"));
+    let text =
+        std::fs::read_to_string(&file).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
+    let exp = repro::planet_disc::PlanetExperiment::parse(&text, &file)?;
+    let case = exp
+        .cases
+        .iter()
+        .find(|c| c.label == "B")
+        .ok_or_else(|| anyhow::anyhow!("{}: no case labelled B", file.display()))?
+        .clone();
+    Ok((file, exp, case))
+}
+
+/// The workspace root.
+fn project_root() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
 /// Where `planet2d-evolved` finds its disc: the checkpoint that [`EVOLVED_COMMAND`] writes.
 const EVOLVED_DIR: &str = "target/bench/planet2d-evolved";
 
@@ -431,12 +447,7 @@ const EVOLVED_COMMAND: &str = "cargo xtask repro fig5_reduced --seeds 3 --case \
 /// Figure 5 run, which the first years of `planet2d` are not. It runs the file's step
 /// scheme (its checkpoint is of that scheme); [`EVOLVED_COMMAND`] regenerates it.
 fn planet_2d_evolved(o: Options) -> anyhow::Result<Timing> {
-    use repro::planet_disc::PlanetExperiment;
-    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-    let file = root.join("experiments/fig5_reduced.toml");
-    let text =
-        std::fs::read_to_string(&file).map_err(|e| anyhow::anyhow!("{}: {e}", file.display()))?;
-    let mut exp = PlanetExperiment::parse(&text, &file)?;
+    let (file, mut exp, case) = planet_file_and_case_b("fig5_reduced")?;
     exp.experiment.seeds = 3;
     let (forces, signal) = (exp.numerics.point_mass_forces, exp.numerics.courant_signal);
     anyhow::ensure!(
@@ -444,13 +455,7 @@ fn planet_2d_evolved(o: Options) -> anyhow::Result<Timing> {
         "--case planet2d-evolved runs {}'s scheme ({forces:?}, {signal:?}), which its checkpoint was made with: leave out --point-mass-forces and --courant-signal or give those",
         file.display()
     );
-    let case = exp
-        .cases
-        .iter()
-        .find(|c| c.label == "B")
-        .ok_or_else(|| anyhow::anyhow!("{}: no case labelled B", file.display()))?
-        .clone();
-    let dir = root.join(EVOLVED_DIR);
+    let dir = project_root().join(EVOLVED_DIR);
     let mut sim = repro::planet_disc::resume_realisation(&exp, &case, 0, exp.experiment.seed, &dir)
         .map_err(|e| anyhow::anyhow!("{e:#}\n(make the evolved disc first: {EVOLVED_COMMAND})"))?;
     let from = units::code_to_years(sim.time());
@@ -605,10 +610,10 @@ pub fn run(
             if case.is_some_and(|c| c != which) {
                 continue;
             }
-            let evolved = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("..")
-                .join(EVOLVED_DIR);
-            if which == Case::Planet2dEvolved && case.is_none() && !evolved.exists() {
+            if which == Case::Planet2dEvolved
+                && case.is_none()
+                && !project_root().join(EVOLVED_DIR).exists()
+            {
                 println!(
                     "{name}: skipped, no disc in {EVOLVED_DIR} (make it with: {EVOLVED_COMMAND})"
                 );

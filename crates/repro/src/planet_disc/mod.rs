@@ -416,11 +416,15 @@ pub fn run_case(
 }
 
 /// Realisation `realisation` of `file_case` as [`run_realisation`] runs it: its label, the
-/// seed of its disc, the fingerprint of its parameters and its checkpoint's path under `out`.
+/// seed of its disc, its engine configuration, the fingerprint of its parameters and the
+/// digest of the engine's arithmetic (its checkpoints' key), and its checkpoint's path
+/// under `out`.
 struct Realisation {
     case: PlanetCase,
     seed: u64,
+    config: SimulationConfig,
     fingerprint: String,
+    code: u64,
     checkpoint: std::path::PathBuf,
 }
 
@@ -431,7 +435,7 @@ impl Realisation {
         realisation: usize,
         seed: u64,
         out: &Path,
-    ) -> Self {
+    ) -> anyhow::Result<Self> {
         let n = exp.experiment.seeds.max(realisation + 1);
         let case = PlanetCase {
             label: crate::config::realisation_label(&file_case.label, realisation, n),
@@ -444,11 +448,24 @@ impl Realisation {
         let checkpoint = out
             .join("checkpoints")
             .join(format!("{}.ckpt", crate::validate::file_label(&case.label)));
-        Self {
+        let config = exp.engine_config(&case);
+        let code = engine_digest::<2>(&config, case.switch.build::<2>(case.alpha)?)?;
+        Ok(Self {
             case,
             seed,
+            config,
             fingerprint,
+            code,
             checkpoint,
+        })
+    }
+
+    /// The key its checkpoints and record are written under: a checkpoint resumes only under
+    /// the same parameters and the same engine arithmetic.
+    fn key(&self) -> CheckpointKey<'_> {
+        CheckpointKey {
+            parameters: &self.fingerprint,
+            code: self.code,
         }
     }
 }
@@ -463,18 +480,13 @@ pub fn resume_realisation(
     seed: u64,
     out: &Path,
 ) -> anyhow::Result<Simulation<2>> {
-    let r = Realisation::of(exp, file_case, realisation, seed, out);
-    let cfg = exp.engine_config(&r.case);
-    let key = CheckpointKey {
-        parameters: &r.fingerprint,
-        code: engine_digest::<2>(&cfg, r.case.switch.build::<2>(r.case.alpha)?)?,
-    };
+    let r = Realisation::of(exp, file_case, realisation, seed, out)?;
     let switch = r.case.switch.build::<2>(r.case.alpha)?;
     Ok(Simulation::resume(
         &r.checkpoint,
-        &key,
+        &r.key(),
         exp.point_masses(),
-        cfg,
+        r.config.clone(),
         switch,
     )?)
 }
@@ -496,13 +508,8 @@ pub fn run_realisation(
     stop_at: StopAt,
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<PlanetCaseResult> {
-    let Realisation {
-        case,
-        seed,
-        fingerprint,
-        checkpoint: ckpt,
-    } = Realisation::of(exp, file_case, realisation, seed, out);
-    let case = &case;
+    let run = Realisation::of(exp, file_case, realisation, seed, out)?;
+    let (case, seed, ckpt, key) = (&run.case, run.seed, &run.checkpoint, run.key());
     let snap_dir = out.join("snapshots");
     std::fs::create_dir_all(out.join("checkpoints"))?;
     std::fs::create_dir_all(&snap_dir)?;
@@ -516,13 +523,8 @@ pub fn run_realisation(
             exp.output.profile_bins,
         )
     };
-    let cfg = exp.engine_config(case);
+    let cfg = run.config.clone();
     let switch = case.switch.build::<2>(case.alpha)?;
-    // A checkpoint resumes only under the same parameters and the same engine arithmetic.
-    let key = CheckpointKey {
-        parameters: &fingerprint,
-        code: engine_digest::<2>(&cfg, case.switch.build::<2>(case.alpha)?)?,
-    };
     // A finished case whose particles are gone (a part run elsewhere, or another day) is
     // taken from its record.
     let record_path = record::path(out, &case.label);
@@ -534,7 +536,7 @@ pub fn run_realisation(
     let profile_start = profile_of(&pos, &mass);
     let masses = exp.point_masses();
     let (mut sim, resumed_from_years) = if resume && ckpt.exists() {
-        let sim = Simulation::resume(&ckpt, &key, masses, cfg, switch)?;
+        let sim = Simulation::resume(ckpt, &key, masses, cfg, switch)?;
         let t = units::code_to_years(sim.time());
         (sim, Some(t))
     } else {
@@ -579,7 +581,7 @@ pub fn run_realisation(
                 .years
                 .is_some_and(|y| b as f64 * dt >= y - 1e-9 * dt);
         if b % ck_every == 0 || b == blocks || stop {
-            sim.write_checkpoint(&ckpt, &key)?;
+            sim.write_checkpoint(ckpt, &key)?;
         }
         bar.set_position((b as f64 * dt) as u64);
         if stop && b < blocks {
@@ -791,8 +793,8 @@ pub fn numbers(
         .position(|w| w[0] <= a && a < w[1])
         .unwrap_or(0);
     let gap_depth = ratio[k_p];
-    let gap_width = diagnostics::gap::width_below(&end.edges, &ratio, a, 2.0 * hill, 0.5);
     let gap = diagnostics::gap::measure(&end.edges, &ratio, &counts, a, 5.0 * hill, 2.0 * hill);
+    let gap_width = gap.width_half_sigma0;
     let (lo, hi) = (end.edges[k_p], end.edges[k_p + 1]);
     let at_orbit: Vec<f64> = (0..p.len())
         .filter(|&i| {

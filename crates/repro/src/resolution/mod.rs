@@ -400,15 +400,25 @@ fn kanagawa_markdown(
     );
     let mean = |v: &[(usize, f64)]| Ensemble::of(&v.iter().map(|p| p.1).collect::<Vec<_>>()).mean;
     let depth = |d: Option<f64>| d.map_or("—".to_owned(), |d| format!("{d:.2e}"));
-    for (label, (row, ring)) in &rows {
-        for (m, name) in members.iter().zip(&exp.study.members) {
+    // Each member's mass ratio and aspect ratio at the orbit, from its experiment file.
+    let discs: Vec<(f64, f64)> = exp
+        .study
+        .members
+        .iter()
+        .map(|name| {
             let file = root.join("experiments").join(format!("{name}.toml"));
             let text = std::fs::read_to_string(&file)
                 .with_context(|| format!("reading {}", file.display()))?;
             let planet = crate::planet_disc::PlanetExperiment::parse(&text, &file)?;
             let (mp, _) = planet.planet_mass_and_hill_radius();
-            let q = mp / planet.disc.star_mass;
-            let h_over_r = crate::planet_disc::aspect_ratio_at_orbit(&planet);
+            Ok((
+                mp / planet.disc.star_mass,
+                crate::planet_disc::aspect_ratio_at_orbit(&planet),
+            ))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    for (label, (row, ring)) in &rows {
+        for (m, &(q, h_over_r)) in members.iter().zip(&discs) {
             let h = mean(&m.values(label, "smoothing_length_at_orbit_au")?);
             let floor = mean(&m.values(label, "gap_floor")?);
             let scaled = ring.at_smoothing_length(h);
