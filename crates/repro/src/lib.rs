@@ -15,6 +15,7 @@ pub mod keplerian_ring;
 pub mod merge;
 pub mod paper;
 pub mod periodicity;
+pub mod phantom_dump;
 pub mod planet_disc;
 pub mod plots;
 pub mod report;
