@@ -7,6 +7,8 @@
 //!   [--case LABEL]... [--resume [--merge DIR]...]`;
 //! - `cargo xtask bench [--threads N] [--repeat N]`: engine throughput;
 //! - `cargo xtask profile SNAPSHOT --r-min A --r-max B --bins N`: Σ(R) of a snapshot, CSV;
+//! - `cargo xtask analyse FILE... [--out DIR]`: the paper's diagnostics on a Phantom dump or
+//!   one of our snapshots;
 //! - `cargo xtask slurm NAME... [--submit]`: a SLURM job array per experiment and its merge.
 
 mod bench;
@@ -99,6 +101,34 @@ enum Command {
         /// Number of annuli, 1 to 100000.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
         bins: u32,
+    },
+    /// The paper's diagnostics on snapshots of any SPH code: Phantom dumps (full or small)
+    /// and our Parquet snapshots. Per file: Σ(R), h and ρ solved again beside the file's h,
+    /// B and NK per particle with Table 1's statistics, the alignment fractions δA± of Table
+    /// 3, as `<stem>.md`, `<stem>_profile.csv`, `<stem>_particles.parquet` and the figures
+    /// `<stem>_balsara` (Fig. 1) and `<stem>_alignments` (Fig. 3), in --out.
+    Analyse {
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Output directory (default target/analyse).
+        #[arg(long, default_value = "target/analyse")]
+        out: PathBuf,
+        /// Inner edge of Σ(R)'s first annulus (au), ≥ 0 (default: the smallest radius).
+        #[arg(long, requires = "r_max")]
+        r_min: Option<f64>,
+        /// Outer edge of the last annulus (au), > r_min (default: the largest radius).
+        #[arg(long, requires = "r_min")]
+        r_max: Option<f64>,
+        /// Number of annuli, 1 to 100000.
+        #[arg(long, default_value_t = 32, value_parser = clap::value_parser!(u32).range(1..=100_000))]
+        bins: u32,
+        /// Measure only what positions and h give (Σ, h, δA±): for Phantom's small dumps,
+        /// which hold no velocities.
+        #[arg(long)]
+        positions_only: bool,
+        /// Worker threads (default: all cores), 1 to 1024.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=repro::validate::MAX_THREADS as i64))]
+        threads: Option<u32>,
     },
     /// Measure particle updates and neighbour interactions per second.
     Bench {
@@ -429,6 +459,44 @@ fn run() -> anyhow::Result<()> {
             println!("r_inner,r_outer,sigma");
             for (k, s) in p.sigma.iter().enumerate() {
                 println!("{:e},{:e},{:e}", p.edges[k], p.edges[k + 1], s);
+            }
+        }
+        Command::Analyse {
+            files,
+            out,
+            r_min,
+            r_max,
+            bins,
+            positions_only,
+            threads,
+        } => {
+            let radii = match (r_min, r_max) {
+                (Some(a), Some(b)) => {
+                    if !(a.is_finite() && b.is_finite() && a >= 0.0 && a < b) {
+                        bail!("--r-min {a} --r-max {b}: allowed 0 ≤ r_min < r_max, both finite");
+                    }
+                    Some((a, b))
+                }
+                _ => None,
+            };
+            let opts = repro::analyse::AnalyseOptions {
+                radii,
+                bins: bins as usize,
+                positions_only,
+                out,
+                progress: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+            };
+            for f in &files {
+                let done = repro::runner::with_threads(threads.map(|t| t as usize), || {
+                    repro::analyse::analyse_file(f, &opts)
+                })??;
+                println!(
+                    "{}: {} particles ({}D) → {}",
+                    f.display(),
+                    done.particles,
+                    done.dimensions,
+                    done.summary.display()
+                );
             }
         }
         Command::Bench {

@@ -485,8 +485,8 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
 }
 
 /// Draws the alignment map of Fig. 3: every particle in the window as a faint dot, prograde
-/// groups as red crosses, retrograde as black circles.
-fn map_on<DB: DrawingBackend>(
+/// groups as red crosses, retrograde as black circles (also `analyse`'s alignment figure).
+pub(crate) fn map_on<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     window: &ring_spreading::MapWindow,
     points: &[(f64, f64, Option<f64>)],

@@ -8,6 +8,7 @@
 //! with the paper's values beside ours ([`paper`]), and the figures.
 
 pub mod alignments;
+pub mod analyse;
 pub mod config;
 pub mod ensemble;
 pub mod ic;

@@ -25,6 +25,7 @@
 //! record gives one [`DumpError`] naming the file and what is wrong, never a panic.
 
 use nalgebra::SVector;
+use sph_core::eos::SoundSpeed;
 use sph_core::units;
 use std::fmt;
 use std::io::{Read, Seek, SeekFrom};
@@ -198,6 +199,15 @@ pub struct DumpParticles {
     pub inactive: usize,
     pub hfact: f64,
     pub sinks: Vec<Sink>,
+    /// The isothermal sound speed of the dump's equation of state, in our units: `ieos` =
+    /// 1, c² = polyk; `ieos` = 3 (locally isothermal), c² = polyk r^(−2 qfacdisc), with
+    /// polyk = 2/3 `RK2` (the header keeps 3/2 polyk). Phantom's r there is the spherical
+    /// radius; [`SoundSpeed::PowerLaw`] takes the cylindrical one, which differs by
+    /// q (z/R)² ≈ 6e-4 in c² one scale height above a disc with H/R = 0.05. `None` for
+    /// any other equation of state.
+    pub sound_speed: Option<SoundSpeed>,
+    /// Phantom's `iexternalforce` (0: none, 1: a central point mass).
+    pub external_force: i64,
 }
 
 /// A sink particle (Phantom's point mass integrated with the gas).
@@ -504,6 +514,22 @@ impl PhantomDump {
             return Err(self.error(format!("the header's `hfact` is {hfact}, not positive")));
         }
         let time = self.header_real("time")? * time_factor;
+        let int = |tag: &str| match self.header_value(tag) {
+            Some(HeaderValue::Int(i)) => i,
+            _ => 0,
+        };
+        let polyk = self.header_value("RK2").map(|v| v.as_f64() * 2.0 / 3.0);
+        let sound_speed = match (int("ieos"), polyk) {
+            (1, Some(k)) if k >= 0.0 => Some(SoundSpeed::Uniform {
+                sound_speed: k.sqrt() * velocity_factor,
+            }),
+            (3, Some(k)) if k >= 0.0 => Some(SoundSpeed::PowerLaw {
+                sound_speed: k.sqrt() * velocity_factor,
+                reference_radius: length,
+                power: self.header_real("qfacdisc")?,
+            }),
+            _ => None,
+        };
         Ok(DumpParticles {
             time,
             time_years: units::code_to_years(time),
@@ -515,6 +541,8 @@ impl PhantomDump {
             inactive: gas.len - active.len(),
             hfact,
             sinks: self.sink_particles(length, mass_factor, velocity_factor)?,
+            sound_speed,
+            external_force: int("iexternalforce"),
         })
     }
 

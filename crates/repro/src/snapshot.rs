@@ -107,13 +107,23 @@ impl ParticleSnapshot {
     }
 }
 
-/// Reads the positions (x, y) and masses (m) of a 2D snapshot written by
-/// [`ParticleSnapshot::write`] (or any Parquet file with those columns).
-pub fn read_positions_and_masses(
-    path: &Path,
-) -> anyhow::Result<(Vec<sph_core::Vector<2>>, Vec<f64>)> {
+/// Reads a snapshot written by [`ParticleSnapshot::write`], or any Parquet file with the
+/// columns x, y (z), vx, vy (vz), h and m (`id`, `rho` and `av_multiplier` are optional;
+/// `hfact` and `time_years` come from the metadata where they are, 0 where not; `density`
+/// and `av_multiplier` are empty where the file has no such column). Every value read must
+/// be finite; a missing column or value is a one-line error naming the file and the column.
+pub fn read(path: &Path) -> anyhow::Result<ParticleSnapshot> {
     let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
-    let frame = ParquetReader::new(file)
+    let mut reader = ParquetReader::new(file);
+    let metadata: Vec<(String, String)> = reader
+        .get_metadata()
+        .ok()
+        .and_then(|m| m.key_value_metadata().clone())
+        .unwrap_or_default()
+        .into_iter()
+        .filter_map(|kv| kv.value.map(|v| (kv.key, v)))
+        .collect();
+    let frame = reader
         .finish()
         .map_err(|e| anyhow::anyhow!("{}: not a Parquet snapshot: {e}", path.display()))?;
     let column = |name: &str| -> anyhow::Result<Vec<f64>> {
@@ -121,9 +131,11 @@ pub fn read_positions_and_masses(
             .column(name)
             .map_err(|_| anyhow::anyhow!("{}: no column `{name}`", path.display()))?;
         let values = c
-            .f64()
-            .map_err(|_| anyhow::anyhow!("{}: column `{name}` is not f64", path.display()))?;
+            .cast(&DataType::Float64)
+            .map_err(|_| anyhow::anyhow!("{}: column `{name}` is not numeric", path.display()))?;
         values
+            .f64()
+            .expect("cast to f64")
             .iter()
             .map(|v| v.filter(|v| v.is_finite()))
             .collect::<Option<Vec<f64>>>()
@@ -134,14 +146,80 @@ pub fn read_positions_and_masses(
                 )
             })
     };
-    if frame.column("z").is_ok() {
+    let optional = |name: &str| -> anyhow::Result<Option<Vec<f64>>> {
+        match frame.column(name) {
+            Ok(_) => column(name).map(Some),
+            Err(_) => Ok(None),
+        }
+    };
+    let dimensions = if frame.column("z").is_ok() { 3 } else { 2 };
+    let axes = ["x", "y", "z"];
+    let speeds = ["vx", "vy", "vz"];
+    let position = axes[..dimensions]
+        .iter()
+        .map(|a| column(a))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let velocity = speeds[..dimensions]
+        .iter()
+        .map(|a| column(a))
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    let smoothing_length = column("h")?;
+    let mass = column("m")?;
+    let n = mass.len();
+    let meta = |key: &str| -> anyhow::Result<Option<f64>> {
+        metadata
+            .iter()
+            .find(|(k, _)| k == key)
+            .map(|(_, v)| {
+                v.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| {
+                        anyhow::anyhow!(
+                            "{}: metadata `{key}` = `{v}` is not a finite number",
+                            path.display()
+                        )
+                    })
+            })
+            .transpose()
+    };
+    let id = match optional("id")? {
+        Some(v) => v.into_iter().map(|x| x as u32).collect(),
+        None => (0..n as u32).collect(),
+    };
+    Ok(ParticleSnapshot {
+        dimensions,
+        time_years: meta("time_years")?.unwrap_or(0.0),
+        kernel: metadata
+            .iter()
+            .find(|(k, _)| k == "kernel")
+            .map(|(_, v)| v.clone())
+            .unwrap_or_default(),
+        hfact: meta("hfact")?.unwrap_or(0.0),
+        id,
+        position,
+        velocity,
+        smoothing_length,
+        density: optional("rho")?.unwrap_or_default(),
+        mass,
+        av_multiplier: optional("av_multiplier")?.unwrap_or_default(),
+    })
+}
+
+/// Reads the positions (x, y) and masses (m) of a 2D snapshot written by
+/// [`ParticleSnapshot::write`] (or any Parquet file with the columns [`read`] needs).
+pub fn read_positions_and_masses(
+    path: &Path,
+) -> anyhow::Result<(Vec<sph_core::Vector<2>>, Vec<f64>)> {
+    let snap = read(path)?;
+    if snap.dimensions != 2 {
         anyhow::bail!("{}: a 3D snapshot; this reads 2D ones", path.display());
     }
-    let (x, y, m) = (column("x")?, column("y")?, column("m")?);
-    let position = x
+    let position = snap.position[0]
         .iter()
-        .zip(&y)
+        .zip(&snap.position[1])
         .map(|(&x, &y)| sph_core::Vector::<2>::new(x, y))
         .collect();
-    Ok((position, m))
+    Ok((position, snap.mass))
 }

@@ -60,6 +60,15 @@ fn full_dumps_hold_the_setup_s_ring() {
             );
         }
         assert!(tested > PARTICLES / 3, "{name}: {tested}");
+        // The locally isothermal c_s of disc.setup: H/R = c_s/v_K = 0.05 at R_ref = 10 au,
+        // c_s ∝ R^(−1/4) (a ratio, free of the units' conversion).
+        let c = p.sound_speed.expect("ieos = 3");
+        let at = |r: f64| c.at(&nalgebra::SVector::<f64, 3>::new(r, 0.0, 0.0));
+        let ten = 10.0 * 1.496e11 / sph_core::units::AU_M;
+        let h_over_r = at(ten) / (mass_ratio / ten).sqrt();
+        assert!((h_over_r - 0.05).abs() < 1e-9, "{name}: H/R {h_over_r}");
+        assert!((at(2.0 * ten) / at(ten) - 2f64.powf(-0.25)).abs() < 1e-12);
+        assert_eq!(p.external_force, 1);
         let alpha = p.alpha.as_ref().expect("full dumps hold alpha");
         assert!(alpha.iter().all(|&a| a == 1.0), "{name}: α = α_max = 1");
     }
