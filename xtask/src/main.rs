@@ -297,6 +297,7 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
         "alignment_map" => repro::alignments::repro_map(file, root, opts)?,
         "resolution_study" => repro::resolution::repro(file, root, opts)?,
         "keplerian_ring" => repro::keplerian_ring::repro(file, root, opts)?.0,
+        "cross_code_ring" => repro::cross_code::repro(file, root, opts)?.0,
         other => bail!(
             "{}: experiment kind `{other}` has no runner yet",
             file.display()

@@ -10,6 +10,7 @@
 pub mod alignments;
 pub mod analyse;
 pub mod config;
+pub mod cross_code;
 pub mod ensemble;
 pub mod ic;
 pub mod keplerian_ring;

@@ -413,6 +413,13 @@ pub fn check_text(text: &str, file: &Path) -> Result<Checked, ConfigError> {
                 .map(|c| c.label)
                 .collect(),
         ),
+        "cross_code_ring" => Some(
+            crate::cross_code::CrossCodeExperiment::parse(text, file)?
+                .cases
+                .into_iter()
+                .map(|c| c.label)
+                .collect(),
+        ),
         "planet_disc" => Some(
             crate::planet_disc::PlanetExperiment::parse(text, file)?
                 .cases
@@ -447,6 +454,7 @@ pub const KINDS: &[&str] = &[
     "planet_disc",
     "resolution_study",
     "keplerian_ring",
+    "cross_code_ring",
 ];
 
 /// The kinds that run ensembles (`[experiment] seeds`, `--seeds`).

@@ -1,0 +1,115 @@
+//! The cross-code ring at the CI scale: Phantom's initial state evolved by our 3D engine for
+//! 1 % of an orbit at 10 au, and the checks `check` makes of the dumps a file names.
+
+use repro::Scale;
+use repro::cross_code::CrossCodeExperiment;
+use repro::runner::RunOptions;
+
+mod common;
+use common::{root, scratch};
+
+#[test]
+fn the_ring_at_ci_scale() {
+    let file = root().join("experiments/cross_code_ring.toml");
+    let out = scratch("cross-code");
+    let opts = RunOptions {
+        scale: Scale::Ci,
+        out: Some(out.clone()),
+        threads: Some(2),
+        ..RunOptions::default()
+    };
+    let (md, results) = repro::cross_code::repro(&file, &root(), &opts).unwrap();
+    assert_eq!(results.len(), 3);
+    for r in &results {
+        // Ours ends at 1 % of the compared dump's time (one orbit at 10 au).
+        assert!(
+            (r.ours.time / r.theirs.time - 0.01).abs() < 1e-12,
+            "{}",
+            r.label
+        );
+        // A ring set up in equilibrium (Keplerian with its pressure correction) keeps its
+        // mass where it was over 1 % of an orbit: the mean radius to 1e-3 au and no
+        // particle accreted (the nearest is 5 au from the 1 au accretion radius).
+        assert!(
+            (r.ours.mean_radius - 10.1).abs() < 0.01,
+            "{}: {}",
+            r.label,
+            r.ours.mean_radius
+        );
+        assert_eq!(r.ours.accreted, 0, "{}", r.label);
+        assert_eq!(r.ours.particles, 20_000);
+    }
+    // Phantom's two runs lost particles to its star; their numbers sit beside ours.
+    assert!(
+        md.contains("| disc_viscosity = T, α = 1, β = 2 | Phantom | 198.7 | 32 |"),
+        "{md}"
+    );
+    for f in [
+        "cross_code_ring.md",
+        "cross_code_ring.csv",
+        "profiles.csv",
+        "sigma.png",
+        "sigma.svg",
+        "run.toml",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // Our numbers at the CI scale, pinned to 4 significant digits.
+    let mut snap = String::new();
+    for r in &results {
+        snap.push_str(&format!(
+            "{}: mean R {:.4e}, s² {:.4e}, Σ_max {:.4e}, δA± {:.3} {:.3}\n",
+            r.label,
+            r.ours.mean_radius,
+            r.ours.radial_variance,
+            r.ours.sigma_max,
+            r.ours.prograde_percent,
+            r.ours.retrograde_percent
+        ));
+    }
+    insta::assert_snapshot!("cross_code_ring_ci", snap);
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn check_refuses_dumps_that_cannot_serve() {
+    let file = root().join("experiments/cross_code_ring.toml");
+    let text = std::fs::read_to_string(&file).unwrap();
+    let fixtures = root().join("fixtures/phantom").canonicalize().unwrap();
+    let try_with = |from: &str, to: String| {
+        let t = text.replacen(from, &to, 1);
+        CrossCodeExperiment::parse(&t, &file)
+            .unwrap_err()
+            .to_string()
+    };
+    let err = try_with(
+        "phantom_dump = \"fixtures/phantom/ring_t0\"",
+        "phantom_dump = \"fixtures/phantom/no_such_dump\"".into(),
+    );
+    assert!(
+        err.contains("initial.phantom_dump") && err.contains("no_such_dump"),
+        "{err}"
+    );
+    // A small dump holds no velocities to start from.
+    let err = try_with(
+        "phantom_dump = \"fixtures/phantom/ring_t0\"",
+        format!(
+            "phantom_dump = \"{}\"",
+            fixtures.join("ring_small_dump_t0.1orbit").display()
+        ),
+    );
+    assert!(
+        err.contains("initial.phantom_dump") && err.contains("small dump"),
+        "{err}"
+    );
+    // The compared dump must be later than the initial one.
+    let err = try_with(
+        "compare = \"fixtures/phantom/ring_discform_t1orbit\"",
+        "compare = \"fixtures/phantom/ring_t0\"".into(),
+    );
+    assert!(
+        err.contains("case[0].compare") && err.contains("later"),
+        "{err}"
+    );
+    assert!(!err.contains('\n'), "{err}");
+}
