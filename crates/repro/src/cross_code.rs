@@ -612,6 +612,7 @@ where
         .y_desc("Σ (M_sun/au²)")
         .label_style(("sans-serif", 13))
         .draw()?;
+    let grey = RGBColor(150, 150, 150);
     let line = |sigma: &[f64]| {
         centres
             .iter()
@@ -620,9 +621,9 @@ where
             .collect::<Vec<_>>()
     };
     chart
-        .draw_series(LineSeries::new(line(&start.sigma), BLACK.stroke_width(1)))?
+        .draw_series(LineSeries::new(line(&start.sigma), grey.stroke_width(1)))?
         .label("initial")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK));
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey));
     for (k, r) in results.iter().enumerate() {
         let color = crate::plots::PALETTE[k % crate::plots::PALETTE.len()];
         chart
