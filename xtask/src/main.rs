@@ -272,12 +272,13 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
     // The kinds without cases run as one part: --merge takes its files.
     let one_part = matches!(
         meta.kind.as_str(),
-        "switch_values" | "switch_map" | "b_periodicity"
+        "switch_values" | "switch_map" | "b_periodicity" | "cross_code_ring"
     );
     if one_part && !opts.merge_from.is_empty() {
         let md = match meta.kind.as_str() {
             "switch_values" => Some(format!("{}.md", meta.name)),
             "b_periodicity" => Some("periods.md".to_owned()),
+            "cross_code_ring" => Some(format!("{}.md", meta.name)),
             _ => None,
         };
         let seed = opts.seed.unwrap_or(meta.seed);

@@ -98,8 +98,10 @@ pub fn write(root: &Path, files: &[PathBuf], o: &SlurmOptions) -> anyhow::Result
                 checked.kind
             );
         }
-        // One task per realisation of each case.
-        let labels = checked.cases.map(|labels| {
+        // One task per realisation of each case. The cross-code ring (under a minute on one
+        // core) runs as one task, which its merge takes whole.
+        let cases = checked.cases.filter(|_| checked.kind != "cross_code_ring");
+        let labels = cases.map(|labels| {
             labels
                 .iter()
                 .flat_map(|l| {

@@ -723,6 +723,7 @@ pub fn repro(
     )?;
     let record = toml::toml! {
         experiment = (exp.experiment.name.clone())
+        seed = (opts.seed.unwrap_or(exp.experiment.seed) as i64)
         threads = (threads as i64)
         git_commit = (runner::git_commit())
         scale = (crate::merge::scale_name(opts.scale))
