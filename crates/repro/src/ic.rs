@@ -1,4 +1,5 @@
-//! Initial conditions: a 2D Gaussian ring of particles on circular Keplerian orbits.
+//! Initial conditions: Gaussian rings of particles on circular Keplerian orbits, in 2D and
+//! (in vertical hydrostatic equilibrium) in 3D, and power-law discs.
 
 use crate::config::RingSetup;
 use crate::rng::Rng;
@@ -28,6 +29,51 @@ pub fn gaussian_ring(ic: &RingSetup, seed: u64) -> (Vec<Vector<2>>, Vec<Vector<2
         azimuth.push(phi);
     }
     circular_orbits(&radius, &azimuth, ic.star_mass, ic.total_mass)
+}
+
+/// A 3D Gaussian ring in vertical hydrostatic equilibrium in locally isothermal gas: the
+/// radii and azimuths of [`gaussian_ring`] (the same draws for the same seed), then each
+/// particle's height from ρ ∝ exp(−z²/2H²) with H = c(R)/Ω(R), Ω = sqrt(GM/R³), and its
+/// velocity circular with the pressure correction of the midplane,
+///
+///   v_φ² = GM R²/(R² + z²)^{3/2} + c² dlnP/dlnR,  dlnP/dlnR = −R(R − R₀)/w² − q − 3/2,
+///
+/// for Σ ∝ exp(−(R − R₀)²/2w²), c ∝ R^(−q) and P = c² Σ/(√(2π) H) at z = 0. Equal masses, in
+/// spatial order.
+pub fn gaussian_ring_3d(
+    ic: &RingSetup,
+    sound_speed: &sph_core::eos::SoundSpeed,
+    seed: u64,
+) -> (Vec<Vector<3>>, Vec<Vector<3>>, Vec<f64>) {
+    let (flat, _, mass) = gaussian_ring(ic, seed);
+    let q = match *sound_speed {
+        sph_core::eos::SoundSpeed::PowerLaw { power, .. } => power,
+        sph_core::eos::SoundSpeed::Uniform { .. } => 0.0,
+    };
+    // The heights come from a stream of their own (one no realisation uses), so the radii
+    // stay those of the 2D ring.
+    let mut rng = Rng::new(crate::rng::realisation_seed(seed, usize::MAX));
+    let gm = sph_core::units::G * ic.star_mass;
+    let (mut pos, mut vel) = (
+        Vec::with_capacity(flat.len()),
+        Vec::with_capacity(flat.len()),
+    );
+    for x in &flat {
+        let r = x.norm();
+        let c = sound_speed.at(x);
+        let scale_height = c / (gm / r.powi(3)).sqrt();
+        let z = scale_height * rng.normal();
+        let log_slope = -r * (r - ic.radius) / (ic.width * ic.width) - q - 1.5;
+        let v2 = gm * r * r / (r * r + z * z).powf(1.5) + c * c * log_slope;
+        let v = v2.max(0.0).sqrt();
+        let (cos, sin) = (x[0] / r, x[1] / r);
+        pos.push(Vector::<3>::new(x[0], x[1], z));
+        vel.push(Vector::<3>::new(-v * sin, v * cos, 0.0));
+    }
+    let order = sph_core::particles::spatial_order(&pos);
+    let pos = order.iter().map(|&k| pos[k]).collect();
+    let vel = order.iter().map(|&k| vel[k]).collect();
+    (pos, vel, mass)
 }
 
 /// Particles at radii `r` and azimuths `phi` on exactly circular, anticlockwise Keplerian
