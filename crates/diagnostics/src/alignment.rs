@@ -132,11 +132,17 @@ pub fn alignments<const D: usize>(
     params: &AlignmentParams,
 ) -> Alignments {
     let cc = coefficients(position, smoothing_length, rotation_sense, params);
+    fractions(&cc, params.threshold)
+}
+
+/// δA+ and δA− from each particle's coefficient (`None`: too few points), |cc| above
+/// `threshold` being an alignment.
+pub fn fractions(cc: &[Option<f64>], threshold: f64) -> Alignments {
     let n = cc.len().max(1) as f64;
     let count = |f: &dyn Fn(f64) -> bool| cc.iter().flatten().filter(|&&c| f(c)).count() as f64;
     Alignments {
-        prograde_percent: 100.0 * count(&|c| c > params.threshold) / n,
-        retrograde_percent: 100.0 * count(&|c| c < -params.threshold) / n,
+        prograde_percent: 100.0 * count(&|c| c > threshold) / n,
+        retrograde_percent: 100.0 * count(&|c| c < -threshold) / n,
         measured_percent: 100.0 * cc.iter().flatten().count() as f64 / n,
     }
 }

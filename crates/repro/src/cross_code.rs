@@ -17,7 +17,6 @@
 //! Paths in the file are relative to the project root (the folder that holds
 //! `experiments/`).
 
-use crate::analyse::neighbours_of_hfact;
 use crate::config::{ConfigError, Meta, Scale};
 use crate::phantom_dump::{DumpParticles, PhantomDump};
 use crate::runner::{self, Progress, RunOptions};
@@ -211,16 +210,7 @@ impl CrossCodeExperiment {
             .iter()
             .map(|x| x.norm())
             .fold(f64::INFINITY, f64::min);
-        let (length, _, _) = PhantomDump::read(&root.join(&self.initial.phantom_dump))
-            .and_then(|d| d.units())
-            .map_err(|e| {
-                c.invalid(
-                    "initial.phantom_dump",
-                    self.initial.phantom_dump.display(),
-                    e.to_string(),
-                )
-            })?
-            .to_ours();
+        let (length, _, _) = initial.to_ours;
         c.real(
             "star.accretion_radius",
             self.star.accretion_radius,
@@ -353,10 +343,9 @@ fn run_case(
     let sound_speed = initial
         .sound_speed
         .context("the initial dump's equation of state is not isothermal")?;
-    let dump = PhantomDump::read(&root.join(&exp.initial.phantom_dump))?;
-    let (length, mass_factor, _) = dump.units()?.to_ours();
+    let (length, mass_factor, _) = initial.to_ours;
     let config = sph_core::SimulationConfig {
-        neighbours: neighbours_of_hfact(initial.hfact, 3),
+        neighbours: sph_core::kernel::neighbours_for_eta(initial.hfact, 3),
         pressure: case.pressure,
         sound_speed,
         alpha: case.alpha,

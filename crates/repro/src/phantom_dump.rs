@@ -208,6 +208,9 @@ pub struct DumpParticles {
     pub sound_speed: Option<SoundSpeed>,
     /// Phantom's `iexternalforce` (0: none, 1: a central point mass).
     pub external_force: i64,
+    /// The factors that converted the dump to our units: length, mass, time
+    /// ([`PhantomUnits::to_ours`]), for quantities the dump's inputs give in its units.
+    pub to_ours: (f64, f64, f64),
 }
 
 /// A sink particle (Phantom's point mass integrated with the gas).
@@ -543,6 +546,7 @@ impl PhantomDump {
             sinks: self.sink_particles(length, mass_factor, velocity_factor)?,
             sound_speed,
             external_force: int("iexternalforce"),
+            to_ours: (length, mass_factor, time_factor),
         })
     }
 

@@ -48,7 +48,7 @@ fn vertical_and_radial(x: &[Vector<3>], v: &[Vector<3>], c: &SoundSpeed) -> (f64
 /// The state after a tenth of an orbit at R₀ under pressure and the star alone (no AV).
 fn evolved(p: Particles<3>, c: SoundSpeed, star: f64) -> (f64, f64) {
     let config = SimulationConfig {
-        neighbours: repro::analyse::neighbours_of_hfact(1.2, 3),
+        neighbours: sph_core::kernel::neighbours_for_eta(1.2, 3),
         pressure: true,
         sound_speed: c,
         alpha: 0.0,

@@ -198,3 +198,9 @@ pub fn unit_ball_volume(dim: usize) -> f64 {
 pub fn eta_for_neighbours(neighbours: f64, dim: usize) -> f64 {
     0.5 * (neighbours / unit_ball_volume(dim)).powf(1.0 / dim as f64)
 }
+
+/// The inverse of [`eta_for_neighbours`]: the mean neighbour number inside 2h that
+/// h = η (m/ρ)^{1/D} gives, N = V_D (2η)^D (another code's hfact is its η).
+pub fn neighbours_for_eta(eta: f64, dim: usize) -> f64 {
+    unit_ball_volume(dim) * (2.0 * eta).powi(dim as i32)
+}

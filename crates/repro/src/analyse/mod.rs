@@ -112,6 +112,13 @@ pub struct Analysed {
     pub dimensions: usize,
 }
 
+/// `<base><suffix>`: the files of one analysed snapshot share the base path.
+fn sibling(base: &Path, suffix: &str) -> PathBuf {
+    let mut s = base.as_os_str().to_owned();
+    s.push(suffix);
+    PathBuf::from(s)
+}
+
 /// Which reader a file needs: Parquet files start with `PAR1`, anything else is read as a
 /// Phantom dump (whose reader says if it is not one).
 fn is_parquet(path: &Path) -> anyhow::Result<bool> {
@@ -145,7 +152,7 @@ pub fn phantom_input(path: &Path, positions_only: bool) -> anyhow::Result<Input<
             e.into()
         }
     })?;
-    let (l, m, t) = dump.units()?.to_ours();
+    let (l, m, t) = p.to_ours;
     let mut notes = vec![format!(
         "Phantom's units (udist {:.6e} cm, umass {:.6e} g) are converted to ours (au, M_sun, G = 1) by ×{l:.9} in length, ×{m:.9} in mass and ×{t:.9} in time.",
         dump.header_real("udist")?,
@@ -223,16 +230,6 @@ fn our_input<const D: usize>(
     })
 }
 
-/// The neighbour number inside 2h that h = hfact (m/ρ)^(1/D) implies: V_D (2 hfact)^D.
-pub fn neighbours_of_hfact(hfact: f64, dimensions: usize) -> f64 {
-    let volume = match dimensions {
-        1 => 2.0,
-        2 => std::f64::consts::PI,
-        _ => 4.0 / 3.0 * std::f64::consts::PI,
-    };
-    volume * (2.0 * hfact).powi(dimensions as i32)
-}
-
 /// Measures one snapshot (see the module documentation).
 pub fn measure<const D: usize>(
     input: &Input<D>,
@@ -259,7 +256,7 @@ pub fn measure<const D: usize>(
         input.smoothing_length[0],
     )?;
     particles.smoothing_length = input.smoothing_length.clone();
-    let neighbours = neighbours_of_hfact(input.hfact, D);
+    let neighbours = sph_core::kernel::neighbours_for_eta(input.hfact, D);
     let config = SimulationConfig {
         neighbours,
         pressure: false,
@@ -336,12 +333,7 @@ pub fn measure<const D: usize>(
             rotation_sense,
             &prm,
         );
-        let a = alignment::alignments(
-            &input.position,
-            &input.smoothing_length,
-            rotation_sense,
-            &prm,
-        );
+        let a = alignment::fractions(&c, prm.threshold);
         (c, a)
     };
     let (cc_with_self, alignments_with_self) = cc(Membership::IncludeSelf);

@@ -105,11 +105,7 @@ pub fn draw<const D: usize>(input: &Input<D>, m: &Measured, base: &Path) -> anyh
         .map(|f| f.to_string_lossy().into_owned())
         .unwrap_or_default();
     let projected = if D == 3 { ", projected on z = 0" } else { "" };
-    let with = |suffix: &str| {
-        let mut s = base.as_os_str().to_owned();
-        s.push(suffix);
-        std::path::PathBuf::from(s)
-    };
+    let with = |suffix: &str| super::sibling(base, suffix);
     let size = (800, 800);
     let window = MapWindow {
         x: [0.0, extent],

@@ -13,11 +13,7 @@ pub fn write<const D: usize>(
     m: &Measured,
     base: &Path,
 ) -> anyhow::Result<PathBuf> {
-    let with = |suffix: &str| {
-        let mut s = base.as_os_str().to_owned();
-        s.push(suffix);
-        PathBuf::from(s)
-    };
+    let with = |suffix: &str| super::sibling(base, suffix);
     let profile_path = with("_profile.csv");
     let mut csv = String::from("r_inner,r_outer,sigma\n");
     for (k, s) in m.profile.sigma.iter().enumerate() {
@@ -41,7 +37,11 @@ pub fn write<const D: usize>(
         .map_err(|e| anyhow::anyhow!("writing {}: {e}", particles_path.display()))?;
 
     let md_path = with(".md");
-    std::fs::write(&md_path, markdown(input, m))
+    let profile_name = profile_path
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    std::fs::write(&md_path, markdown(input, m, &profile_name))
         .map_err(|e| anyhow::anyhow!("writing {}: {e}", md_path.display()))?;
     Ok(md_path)
 }
@@ -87,7 +87,7 @@ fn particle_frame<const D: usize>(input: &Input<D>, m: &Measured) -> PolarsResul
     DataFrame::new_infer_height(columns)
 }
 
-fn markdown<const D: usize>(input: &Input<D>, m: &Measured) -> String {
+fn markdown<const D: usize>(input: &Input<D>, m: &Measured, profile_name: &str) -> String {
     let mut s = String::new();
     let name = input.path.display();
     let _ = writeln!(s, "# {name}\n");
@@ -190,15 +190,11 @@ fn markdown<const D: usize>(input: &Input<D>, m: &Measured) -> String {
     let _ = writeln!(s, "\n## Surface density\n");
     let _ = writeln!(
         s,
-        "Σ(R) in {} annuli between {:.4} and {:.4} au (the mass in each annulus over its area; R cylindrical): `{}_profile.csv`. Largest Σ {:.6e} M_sun/au² at R = {:.4} au.",
+        "Σ(R) in {} annuli between {:.4} and {:.4} au (the mass in each annulus over its area; R cylindrical): `{}`. Largest Σ {:.6e} M_sun/au² at R = {:.4} au.",
         m.profile.sigma.len(),
         m.profile.edges[0],
         m.profile.edges[m.profile.edges.len() - 1],
-        input
-            .path
-            .file_name()
-            .map(|f| f.to_string_lossy().replace('.', "_"))
-            .unwrap_or_default(),
+        profile_name,
         m.profile.maximum(),
         {
             let k = m
