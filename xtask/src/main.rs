@@ -272,13 +272,17 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
     // The kinds without cases run as one part: --merge takes its files.
     let one_part = matches!(
         meta.kind.as_str(),
-        "switch_values" | "switch_map" | "b_periodicity" | "cross_code_ring"
+        "switch_values"
+            | "switch_map"
+            | "b_periodicity"
+            | "cross_code_ring"
+            | "viscosity_calibration"
     );
     if one_part && !opts.merge_from.is_empty() {
         let md = match meta.kind.as_str() {
             "switch_values" => Some(format!("{}.md", meta.name)),
             "b_periodicity" => Some("periods.md".to_owned()),
-            "cross_code_ring" => Some(format!("{}.md", meta.name)),
+            "cross_code_ring" | "viscosity_calibration" => Some(format!("{}.md", meta.name)),
             _ => None,
         };
         let seed = opts.seed.unwrap_or(meta.seed);
@@ -299,6 +303,7 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
         "resolution_study" => repro::resolution::repro(file, root, opts)?,
         "keplerian_ring" => repro::keplerian_ring::repro(file, root, opts)?.0,
         "cross_code_ring" => repro::cross_code::repro(file, root, opts)?.0,
+        "viscosity_calibration" => repro::ring_calibration::repro(file, root, opts)?.0,
         other => bail!(
             "{}: experiment kind `{other}` has no runner yet",
             file.display()

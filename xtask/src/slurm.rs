@@ -99,8 +99,14 @@ pub fn write(root: &Path, files: &[PathBuf], o: &SlurmOptions) -> anyhow::Result
             );
         }
         // One task per realisation of each case. The cross-code ring (under a minute on one
-        // core) runs as one task, which its merge takes whole.
-        let cases = checked.cases.filter(|_| checked.kind != "cross_code_ring");
+        // core) and the viscosity calibration (whose cases are measured against its α = 0
+        // run) run as one task, which their merge takes whole.
+        let cases = checked.cases.filter(|_| {
+            !matches!(
+                checked.kind.as_str(),
+                "cross_code_ring" | "viscosity_calibration"
+            )
+        });
         let labels = cases.map(|labels| {
             labels
                 .iter()

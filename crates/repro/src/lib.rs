@@ -3,7 +3,8 @@
 //! An experiment file in `experiments/` is declarative TOML: the physics, the numerics and
 //! one `[[case]]` per row of a table of Cartwright & Stamatellos (2010). [`config`] reads and
 //! validates it, an experiment kind ([`ring_spreading`], [`switch_values`], [`switch_map`],
-//! [`alignments`], [`periodicity`], [`planet_disc`], [`keplerian_ring`], [`cross_code`]) runs its cases on the
+//! [`alignments`], [`periodicity`], [`planet_disc`], [`keplerian_ring`], [`cross_code`],
+//! [`ring_calibration`]) runs its cases on the
 //! `sph-core` engine, and [`report`] and [`plots`] write the DataFrame, the markdown table
 //! with the paper's values beside ours ([`paper`]), and the figures.
 
@@ -22,6 +23,7 @@ pub mod planet_disc;
 pub mod plots;
 pub mod report;
 pub mod resolution;
+pub mod ring_calibration;
 pub mod ring_spreading;
 pub mod rng;
 pub mod runner;

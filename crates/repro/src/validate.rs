@@ -420,6 +420,13 @@ pub fn check_text(text: &str, file: &Path) -> Result<Checked, ConfigError> {
                 .map(|c| c.label)
                 .collect(),
         ),
+        "viscosity_calibration" => Some(
+            crate::ring_calibration::CalibrationExperiment::parse(text, file)?
+                .cases
+                .into_iter()
+                .map(|c| c.label)
+                .collect(),
+        ),
         "planet_disc" => Some(
             crate::planet_disc::PlanetExperiment::parse(text, file)?
                 .cases
@@ -455,6 +462,7 @@ pub const KINDS: &[&str] = &[
     "resolution_study",
     "keplerian_ring",
     "cross_code_ring",
+    "viscosity_calibration",
 ];
 
 /// The kinds that run ensembles (`[experiment] seeds`, `--seeds`).
