@@ -8,6 +8,12 @@
 //! weight by r²/(r² + ε h²), so the value the engine should reach is
 //! ν = α c h/(2(D + 2)) · ∫ r^(D+2) W'/(r² + ε h²) dr / ∫ r^D W' dr.
 //!
+//! The Monaghan-Gingold form acts on approaching pairs only. In a shear flow v_x(y) the
+//! pair's v_ij·r_ij is S r_x r_y (S = ∂v_x/∂y): the shear stress ∝ ∫ (r_x r_y)² f(r) over the
+//! pairs with S r_x r_y < 0, and r_x → −r_x maps them onto the receding ones, so exactly half
+//! of the integral: ν = α c h/(4(D + 2)), 1/20 in 3D. (The stresses σ_xx and σ_yy this form
+//! adds go as |S| and push along y, not x.)
+//!
 //! The flow is v_x = V sin(k y) on a periodic lattice (∇·v = 0, so no bulk term, and
 //! ∇²v_x = −k² v_x): the AV acceleration must be a_x = −ν k² v_x.
 
@@ -15,10 +21,22 @@ use sph_core::eos::SoundSpeed;
 use sph_core::kernel::Kernel;
 use sph_core::{Particles, Simulation, SimulationConfig, Vector};
 use switches::disc_form::DiscForm;
+use switches::none::NoSwitch;
 
 /// ν/(α c h̄) from the engine's accelerations on a lattice of `side`^D particles, spacing 1,
 /// `neighbours` inside 2h; and the continuum value with the engine's softening.
 fn measured_and_continuum<const D: usize>(side: usize, neighbours: f64) -> (f64, f64) {
+    measured_and_continuum_with::<D>(side, neighbours, Box::new(DiscForm), 1.0)
+}
+
+/// As [`measured_and_continuum`], for `switch` whose pair term acts on `share` of the pairs of
+/// a shear flow (the continuum value is scaled by it).
+fn measured_and_continuum_with<const D: usize>(
+    side: usize,
+    neighbours: f64,
+    switch: Box<dyn sph_core::switch::ViscositySwitch<D>>,
+    share: f64,
+) -> (f64, f64) {
     let l = side as f64;
     let k = 2.0 * std::f64::consts::PI / l;
     let speed = 1e-3;
@@ -47,7 +65,7 @@ fn measured_and_continuum<const D: usize>(side: usize, neighbours: f64) -> (f64,
         h_tolerance: 1e-8,
         ..Default::default()
     };
-    let sim = Simulation::new(p, vec![], config, Box::new(DiscForm)).unwrap();
+    let sim = Simulation::new(p, vec![], config, switch).unwrap();
     let p = &sim.particles;
     // a_x = −ν k² v_x by least squares over every particle.
     let (mut av, mut vv) = (0.0, 0.0);
@@ -68,7 +86,7 @@ fn measured_and_continuum<const D: usize>(side: usize, neighbours: f64) -> (f64,
         plain += r.powi(D as i32) * dw;
         soft += r.powi(D as i32 + 2) * dw / (r * r + 0.01 * h * h);
     }
-    let continuum = soft / plain / (2.0 * (D as f64 + 2.0));
+    let continuum = share * soft / plain / (2.0 * (D as f64 + 2.0));
     (measured, continuum)
 }
 
@@ -111,4 +129,19 @@ fn the_disc_form_tends_to_a_shear_viscosity_of_alpha_c_h_over_eight_in_2d() {
         "the lattice sum does not approach the integral: {ratios:?}"
     );
     assert!((ratios[2] - 1.0).abs() < 0.03, "{ratios:?}");
+}
+
+#[test]
+fn the_standard_form_tends_to_half_the_disc_form_s_shear_viscosity() {
+    let (measured, continuum) =
+        measured_and_continuum_with::<3>(32, 200.0, Box::new(NoSwitch), 0.5);
+    assert!(
+        (measured / continuum - 1.0).abs() < 0.03,
+        "3D: ν/(α c h) = {measured}, continuum {continuum} (1/20 without softening)"
+    );
+    let (measured, continuum) = measured_and_continuum_with::<2>(96, 80.0, Box::new(NoSwitch), 0.5);
+    assert!(
+        (measured / continuum - 1.0).abs() < 0.03,
+        "2D: ν/(α c h) = {measured}, continuum {continuum} (1/16 without softening)"
+    );
 }
