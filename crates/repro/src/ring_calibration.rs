@@ -72,6 +72,20 @@ pub struct RunLength {
     pub fit_from_orbits: f64,
     /// The ring's particle numbers, one set of cases each.
     pub resolutions: Vec<usize>,
+    /// Independent rings at each resolution (1 each when absent): realisation k > 1 is drawn
+    /// from [`crate::rng::realisation_seed`] of the experiment's seed and k − 1.
+    #[serde(default)]
+    pub realisations: Option<Vec<usize>>,
+}
+
+impl RunLength {
+    /// The realisations at resolution index `k`.
+    pub fn realisations_at(&self, k: usize) -> usize {
+        self.realisations
+            .as_ref()
+            .and_then(|r| r.get(k).copied())
+            .unwrap_or(1)
+    }
 }
 
 /// What the literature predicts for α_SS/(α ⟨h⟩/H).
@@ -125,6 +139,7 @@ pub struct CalibrationCase {
 #[serde(deny_unknown_fields)]
 pub struct CalibrationCi {
     pub resolutions: Option<Vec<usize>>,
+    pub realisations: Option<Vec<usize>>,
     pub orbits: Option<f64>,
     pub samples_per_orbit: Option<usize>,
     pub fit_from_orbits: Option<f64>,
@@ -163,6 +178,7 @@ impl CalibrationExperiment {
             let ci = &self.scale.ci;
             if let Some(r) = &ci.resolutions {
                 e.run.resolutions = r.clone();
+                e.run.realisations = ci.realisations.clone();
             }
             e.run.orbits = ci.orbits.unwrap_or(e.run.orbits);
             e.run.samples_per_orbit = ci.samples_per_orbit.unwrap_or(e.run.samples_per_orbit);
@@ -289,6 +305,18 @@ impl CalibrationExperiment {
         for (k, &n) in run.resolutions.iter().enumerate() {
             c.particles(&format!("{prefix}.resolutions[{k}]"), n)?;
         }
+        if let Some(r) = &run.realisations {
+            if r.len() != run.resolutions.len() {
+                return Err(c.invalid(
+                    &key("realisations"),
+                    format!("{} values", r.len()),
+                    format!("one per resolution ({})", run.resolutions.len()),
+                ));
+            }
+            for (k, &n) in r.iter().enumerate() {
+                c.count(&format!("{prefix}.realisations[{k}]"), n, 1, 100)?;
+            }
+        }
         Ok(())
     }
 }
@@ -336,6 +364,8 @@ pub fn slope_with_error(t: &[f64], y: &[f64]) -> (f64, f64) {
 #[derive(Debug, Clone)]
 pub struct CalibrationRun {
     pub particles: usize,
+    /// Which ring at this resolution (0-based).
+    pub realisation: usize,
     pub case: CalibrationCase,
     pub samples: Vec<Sample>,
     /// ν from the fit window's slope of s²/6, and its formal error (code units).
@@ -380,6 +410,7 @@ impl CalibrationRun {
 fn run_case(
     exp: &CalibrationExperiment,
     particles: usize,
+    realisation: usize,
     case: &CalibrationCase,
     bar: &indicatif::ProgressBar,
 ) -> anyhow::Result<CalibrationRun> {
@@ -389,7 +420,8 @@ fn run_case(
         particles,
         ..exp.ring.clone()
     };
-    let (x, v, m) = gaussian_ring_3d(&ring, &sound_speed, exp.experiment.seed);
+    let seed = crate::rng::realisation_seed(exp.experiment.seed, realisation);
+    let (x, v, m) = gaussian_ring_3d(&ring, &sound_speed, seed);
     // First guess of h from the midplane density at the ring's peak (the solver does the rest).
     let rho_mid = ring.total_mass
         / ((2.0 * std::f64::consts::PI).powf(1.5) * ring.radius * ring.width)
@@ -416,7 +448,7 @@ fn run_case(
     };
     let star = PointMass::star(ring.star_mass).with_accretion_radius(n.accretion_radius);
     let start = std::time::Instant::now();
-    let label = format!("{} at N = {particles}", case.label);
+    let label = run_label(&case.label, particles, realisation);
     let mut sim = Simulation::new(p, vec![star], config, case.switch.build::<3>(case.alpha)?)
         .map_err(|e| anyhow::anyhow!("case `{label}`: {e}"))?;
     let sample = |sim: &Simulation<3>| {
@@ -461,6 +493,7 @@ fn run_case(
         window.iter().map(|s| s.mean_smoothing_length).sum::<f64>() / window.len() as f64 / h0;
     Ok(CalibrationRun {
         particles,
+        realisation,
         case: case.clone(),
         samples,
         viscosity,
@@ -478,6 +511,9 @@ fn run_case(
 #[derive(Debug, Clone)]
 pub struct AlphaSlope {
     pub particles: usize,
+    pub realisation: usize,
+    /// The α = 0 run's ν₀ on the same ring.
+    pub reference: f64,
     /// The group's cases, in file order.
     pub labels: Vec<String>,
     pub alphas: Vec<f64>,
@@ -495,6 +531,7 @@ pub fn alpha_slopes(exp: &CalibrationExperiment, runs: &[CalibrationRun]) -> Vec
     let key = |r: &CalibrationRun| {
         (
             r.particles,
+            r.realisation,
             format!("{:?}", r.case.switch),
             r.case.beta.to_bits(),
         )
@@ -520,6 +557,8 @@ pub fn alpha_slopes(exp: &CalibrationExperiment, runs: &[CalibrationRun]) -> Vec
             let h_over_h = group.iter().map(|g| g.h_over_h).sum::<f64>() / group.len() as f64;
             out.push(AlphaSlope {
                 particles: r.particles,
+                realisation: r.realisation,
+                reference: reference_viscosity(runs, r),
                 labels: group.iter().map(|g| g.case.label.clone()).collect(),
                 alphas,
                 beta: r.case.beta,
@@ -533,10 +572,23 @@ pub fn alpha_slopes(exp: &CalibrationExperiment, runs: &[CalibrationRun]) -> Vec
     out
 }
 
-/// The reference's ν at each resolution.
-fn reference_viscosity(runs: &[CalibrationRun], particles: usize) -> f64 {
+/// A run's name: the case, N and the ring (`#k` from the second on).
+fn run_label(case: &str, particles: usize, realisation: usize) -> String {
+    if realisation == 0 {
+        format!("{case} at N = {particles}")
+    } else {
+        format!("{case} at N = {particles} #{}", realisation + 1)
+    }
+}
+
+/// The reference's ν on the same ring.
+fn reference_viscosity(runs: &[CalibrationRun], of: &CalibrationRun) -> f64 {
     runs.iter()
-        .find(|r| r.particles == particles && r.case.prediction == Prediction::None)
+        .find(|r| {
+            r.particles == of.particles
+                && r.realisation == of.realisation
+                && r.case.prediction == Prediction::None
+        })
         .map_or(f64::NAN, |r| r.viscosity)
 }
 
@@ -548,7 +600,7 @@ pub fn summary_frame(
     let (c0, h0, _) = exp.reference();
     let cal: Vec<Calibrated> = runs
         .iter()
-        .map(|r| r.calibrated(reference_viscosity(runs, r.particles), c0, h0))
+        .map(|r| r.calibrated(reference_viscosity(runs, r), c0, h0))
         .collect();
     let f = |name: &str, g: &dyn Fn(usize) -> f64| {
         Column::new(name.into(), (0..runs.len()).map(g).collect::<Vec<f64>>())
@@ -563,6 +615,12 @@ pub fn summary_frame(
         Column::new(
             "particles".into(),
             runs.iter().map(|r| r.particles as u64).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "realisation".into(),
+            runs.iter()
+                .map(|r| r.realisation as u64 + 1)
+                .collect::<Vec<_>>(),
         ),
         f("alpha", &|k| runs[k].case.alpha),
         f("beta", &|k| runs[k].case.beta),
@@ -602,6 +660,12 @@ pub fn series_frame(
             "particles".into(),
             rows.clone()
                 .map(|(r, _)| r.particles as u64)
+                .collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "realisation".into(),
+            rows.clone()
+                .map(|(r, _)| r.realisation as u64 + 1)
                 .collect::<Vec<_>>(),
         ),
         Column::new(
@@ -649,10 +713,18 @@ pub fn slopes_frame(slopes: &[AlphaSlope]) -> PolarsResult<DataFrame> {
                 .map(|g| g.particles as u64)
                 .collect::<Vec<_>>(),
         ),
+        Column::new(
+            "realisation".into(),
+            slopes
+                .iter()
+                .map(|g| g.realisation as u64 + 1)
+                .collect::<Vec<_>>(),
+        ),
         f("beta", &|g| g.beta),
         f("mean_h_over_H", &|g| g.h_over_h),
         f("ratio_from_slope", &|g| g.ratio),
         f("nu_at_zero_alpha", &|g| g.intercept),
+        f("nu_reference", &|g| g.reference),
         f("predicted_ratio", &|g| g.predicted.unwrap_or(f64::NAN)),
     ])
 }
@@ -691,12 +763,12 @@ pub fn markdown(exp: &CalibrationExperiment, runs: &[CalibrationRun], scale: Sca
         exp.run.fit_from_orbits,
     );
     for run in runs {
-        let c = run.calibrated(reference_viscosity(runs, run.particles), c0, h0);
+        let c = run.calibrated(reference_viscosity(runs, run), c0, h0);
         let reference = run.case.prediction == Prediction::None;
         let blank = |x: f64| if reference { "—".to_owned() } else { sig(x) };
         s.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} ± {} | {} | {} | {} | {} | {} | {} | {} | {:.0} |\n",
-            run.particles,
+            ring_name(run.particles, run.realisation),
             run.case.label,
             run.case.alpha,
             run.case.beta,
@@ -725,7 +797,7 @@ pub fn markdown(exp: &CalibrationExperiment, runs: &[CalibrationRun], scale: Sca
         for g in &slopes {
             s.push_str(&format!(
                 "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
-                g.particles,
+                ring_name(g.particles, g.realisation),
                 g.labels.join("; "),
                 g.alphas
                     .iter()
@@ -737,7 +809,88 @@ pub fn markdown(exp: &CalibrationExperiment, runs: &[CalibrationRun], scale: Sca
                 sig(g.ratio),
                 g.predicted.map_or("—".to_owned(), sig),
                 sig(g.intercept),
-                sig(reference_viscosity(runs, g.particles)),
+                sig(g.reference),
+            ));
+        }
+    }
+    s.push_str(&scatter_markdown(exp, runs, &slopes));
+    s
+}
+
+/// "N" for the first ring at a resolution, "N #k" for the k-th.
+fn ring_name(particles: usize, realisation: usize) -> String {
+    if realisation == 0 {
+        particles.to_string()
+    } else {
+        format!("{particles} #{}", realisation + 1)
+    }
+}
+
+/// Mean and sample standard deviation.
+fn mean_sd(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let mean = x.iter().sum::<f64>() / n;
+    let var = x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0).max(1.0);
+    (mean, var.sqrt())
+}
+
+/// Where a resolution has several rings: each ratio's mean ± standard deviation over them.
+fn scatter_markdown(
+    exp: &CalibrationExperiment,
+    runs: &[CalibrationRun],
+    slopes: &[AlphaSlope],
+) -> String {
+    let (c0, h0, _) = exp.reference();
+    let sig = |x: f64| crate::report::significant_plain(x, 3);
+    let mut s = String::new();
+    for (k, &n) in exp.run.resolutions.iter().enumerate() {
+        let rings = exp.run.realisations_at(k);
+        if rings < 2 {
+            continue;
+        }
+        if s.is_empty() {
+            s.push_str(
+                "\nOver the rings of a resolution: mean ± standard deviation of each ratio \
+                 (the standard deviation is the ring-to-ring scatter; the mean's uncertainty is it over √n).\n\n\
+                 | N | rings | case | ⟨h⟩/H₀ | ratio | ratio − ref | ratio from dν/dα |\n\
+                 |---|---|---|---|---|---|---|\n",
+            );
+        }
+        for case in exp
+            .cases
+            .iter()
+            .filter(|c| c.prediction != Prediction::None)
+        {
+            let mine: Vec<&CalibrationRun> = runs
+                .iter()
+                .filter(|r| r.particles == n && r.case.label == case.label)
+                .collect();
+            let cal: Vec<Calibrated> = mine
+                .iter()
+                .map(|r| r.calibrated(reference_viscosity(runs, r), c0, h0))
+                .collect();
+            let (h, _) = mean_sd(&mine.iter().map(|r| r.h_over_h).collect::<Vec<_>>());
+            let pm = |x: Vec<f64>| {
+                if x.is_empty() {
+                    "—".to_owned()
+                } else {
+                    let (m, sd) = mean_sd(&x);
+                    format!("{} ± {}", sig(m), sig(sd))
+                }
+            };
+            let from_slope: Vec<f64> = slopes
+                .iter()
+                .filter(|g| g.particles == n && g.labels.first() == Some(&case.label))
+                .map(|g| g.ratio)
+                .collect();
+            s.push_str(&format!(
+                "| {n} | {} | {} | {} | {} | {} | {} |\n",
+                mine.len(),
+                case.label,
+                sig(h),
+                pm(cal.iter().map(|c| c.ratio).collect()),
+                pm(cal.iter().map(|c| c.ratio_subtracted).collect()),
+                pm(from_slope),
             ));
         }
     }
@@ -774,19 +927,26 @@ where
             .y_desc("s² (au²)")
             .label_style(("sans-serif", 13))
             .draw()?;
-        for (k, r) in mine.iter().enumerate() {
+        // One colour per case; the first ring's line is thick and labelled, the others thin.
+        for r in &mine {
+            let k = exp
+                .cases
+                .iter()
+                .position(|c| c.label == r.case.label)
+                .unwrap_or(0);
             let color = crate::plots::PALETTE[k % crate::plots::PALETTE.len()];
-            chart
-                .draw_series(LineSeries::new(
-                    r.samples
-                        .iter()
-                        .map(|s| (s.time / period, s.radial_variance)),
-                    color.stroke_width(2),
-                ))?
-                .label(r.case.label.clone())
-                .legend(move |(x, y)| {
+            let line = LineSeries::new(
+                r.samples
+                    .iter()
+                    .map(|s| (s.time / period, s.radial_variance)),
+                color.stroke_width(if r.realisation == 0 { 2 } else { 1 }),
+            );
+            let drawn = chart.draw_series(line)?;
+            if r.realisation == 0 {
+                drawn.label(r.case.label.clone()).legend(move |(x, y)| {
                     PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
                 });
+            }
         }
         chart
             .configure_series_labels()
@@ -829,12 +989,14 @@ pub fn repro(
     let samples = exp.samples() as u64;
     let (runs, threads) = runner::with_threads(opts.threads, || {
         let mut runs = Vec::new();
-        for &n in &exp.run.resolutions {
-            for case in &exp.cases {
-                let bar = progress.bar(&format!("{} N={n}", case.label), samples);
-                match run_case(&exp, n, case, &bar) {
-                    Ok(r) => runs.push(r),
-                    Err(e) => return (Err(e), rayon::current_num_threads()),
+        for (k, &n) in exp.run.resolutions.iter().enumerate() {
+            for ring in 0..exp.run.realisations_at(k) {
+                for case in &exp.cases {
+                    let bar = progress.bar(&run_label(&case.label, n, ring), samples);
+                    match run_case(&exp, n, ring, case, &bar) {
+                        Ok(r) => runs.push(r),
+                        Err(e) => return (Err(e), rayon::current_num_threads()),
+                    }
                 }
             }
         }
@@ -867,7 +1029,7 @@ pub fn repro(
         git_commit = (runner::git_commit())
         scale = (crate::merge::scale_name(opts.scale))
         total_wall_seconds = total
-        case_labels = (runs.iter().map(|r| format!("{} at N = {}", r.case.label, r.particles)).collect::<Vec<String>>())
+        case_labels = (runs.iter().map(|r| run_label(&r.case.label, r.particles, r.realisation)).collect::<Vec<String>>())
         case_wall_seconds = (runs.iter().map(|r| r.wall_seconds).collect::<Vec<f64>>())
         case_particle_updates = (runs.iter().map(|r| r.particle_updates as i64).collect::<Vec<i64>>())
         experiment_file = text

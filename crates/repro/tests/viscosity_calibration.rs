@@ -59,7 +59,8 @@ fn the_calibration_at_ci_scale() {
     let exp = CalibrationExperiment::parse(&std::fs::read_to_string(&file).unwrap(), &file)
         .unwrap()
         .at_scale(Scale::Ci);
-    assert_eq!(runs.len(), exp.cases.len() * exp.run.resolutions.len());
+    // Two rings of 2000 particles at the CI scale, every case on each.
+    assert_eq!(runs.len(), 2 * exp.cases.len());
     let (_, h0, period) = exp.reference();
     assert!((h0 - 0.5).abs() < 1e-12, "H₀ = (H/R)₀ R₀");
     for r in &runs {
@@ -84,7 +85,7 @@ fn the_calibration_at_ci_scale() {
     // The AV of the Monaghan-Gingold form with β = 2 spreads a ring more than with β = 0.
     let nu = |label: &str| {
         runs.iter()
-            .find(|r| r.case.label == label)
+            .find(|r| r.case.label == label && r.realisation == 0)
             .map(|r| r.viscosity)
             .unwrap()
     };
@@ -94,6 +95,19 @@ fn the_calibration_at_ci_scale() {
         md.matches("| 2000 | disc form, α = 1, β = 0; disc form, α = 0.5")
             .count(),
         1,
+        "{md}"
+    );
+    // The second ring is another draw: its ν differs from the first's.
+    let first = runs.iter().filter(|r| r.realisation == 0);
+    let second = runs.iter().filter(|r| r.realisation == 1);
+    for (a, b) in first.zip(second) {
+        assert_eq!(a.case.label, b.case.label);
+        assert!(a.viscosity != b.viscosity, "{}", a.case.label);
+    }
+    // ... and the scatter table has a row for each case with a prediction.
+    assert_eq!(
+        md.matches("| 2000 | 2 | ").count(),
+        exp.cases.len() - 1,
         "{md}"
     );
     for f in [
@@ -112,9 +126,10 @@ fn the_calibration_at_ci_scale() {
     let mut snap = String::new();
     for r in &runs {
         snap.push_str(&format!(
-            "{} at N = {}: ν {}, ⟨h⟩/H {}, s²(end) {}\n",
+            "{} at N = {} ring {}: ν {}, ⟨h⟩/H {}, s²(end) {}\n",
             r.case.label,
             r.particles,
+            r.realisation + 1,
             significant(r.viscosity, 4),
             significant(r.h_over_h, 4),
             significant(r.samples.last().unwrap().radial_variance, 4),
