@@ -262,24 +262,17 @@ impl Numerics {
     /// Checks the values against their allowed ranges, for a run of `duration_years`.
     pub fn validate(&self, c: &Checker, duration_years: f64) -> Result<(), ConfigError> {
         c.within("numerics.neighbours", self.neighbours, 2.0, 1000.0)?;
-        c.count("numerics.max_levels", self.max_levels as usize, 1, 40)?;
-        c.positive_up_to("numerics.courant", self.courant, 1.0)?;
-        c.positive_up_to(
-            "numerics.acceleration_factor",
+        c.step_control(
+            self.courant,
             self.acceleration_factor,
-            1.0,
+            self.orbit_fraction,
+            self.h_tolerance,
+            self.max_levels,
         )?;
-        c.positive_up_to("numerics.orbit_fraction", self.orbit_fraction, 0.5)?;
         c.sample_interval(
             "numerics.sample_interval_years",
             self.sample_interval_years,
             duration_years,
-        )?;
-        c.real(
-            "numerics.h_tolerance",
-            self.h_tolerance,
-            self.h_tolerance > 0.0 && self.h_tolerance < 0.1,
-            "(0, 0.1)",
         )
     }
 

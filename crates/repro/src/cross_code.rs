@@ -160,16 +160,13 @@ impl CrossCodeExperiment {
             1e6,
         )?;
         let n = &self.numerics;
-        c.positive_up_to("numerics.courant", n.courant, 1.0)?;
-        c.positive_up_to("numerics.acceleration_factor", n.acceleration_factor, 1.0)?;
-        c.positive_up_to("numerics.orbit_fraction", n.orbit_fraction, 0.5)?;
-        c.real(
-            "numerics.h_tolerance",
+        c.step_control(
+            n.courant,
+            n.acceleration_factor,
+            n.orbit_fraction,
             n.h_tolerance,
-            n.h_tolerance > 0.0 && n.h_tolerance < 0.1,
-            "(0, 0.1)",
+            n.max_levels,
         )?;
-        c.count("numerics.max_levels", n.max_levels as usize, 1, 40)?;
         c.count("numerics.samples", n.samples, 1, 100_000)?;
         let p = &self.profile;
         c.interval("profile", [p.r_min, p.r_max])?;
@@ -710,18 +707,22 @@ pub fn repro(
         &|a| profiles_on(a, &profile.edges, &start_state, &results),
         &|a| profiles_on(a, &profile.edges, &start_state, &results),
     )?;
-    let record = toml::toml! {
-        experiment = (exp.experiment.name.clone())
-        seed = (opts.seed.unwrap_or(exp.experiment.seed) as i64)
-        threads = (threads as i64)
-        git_commit = (runner::git_commit())
-        scale = (crate::merge::scale_name(opts.scale))
-        total_wall_seconds = total
-        case_labels = (results.iter().map(|r| r.label.clone()).collect::<Vec<String>>())
-        case_wall_seconds = (results.iter().map(|r| r.wall_seconds).collect::<Vec<f64>>())
-        case_particle_updates = (results.iter().map(|r| r.particle_updates as i64).collect::<Vec<i64>>())
-        experiment_file = text
-    };
-    std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;
+    runner::CaseRecord {
+        name: &exp.experiment.name,
+        seed: opts.seed.unwrap_or(exp.experiment.seed),
+        threads,
+        scale: opts.scale,
+        total_wall_seconds: total,
+        cases: results
+            .iter()
+            .map(|r| runner::CaseCost {
+                label: r.label.clone(),
+                wall_seconds: r.wall_seconds,
+                particle_updates: r.particle_updates,
+            })
+            .collect(),
+        experiment_file: &text,
+    }
+    .write(&out)?;
     Ok((md, results))
 }

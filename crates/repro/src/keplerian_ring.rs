@@ -618,18 +618,22 @@ pub fn repro(
         &|a| outside_on(a, &results, bf),
         &|a| outside_on(a, &results, bf),
     )?;
-    let record = toml::toml! {
-        experiment = (exp.experiment.name.clone())
-        seed = (seed as i64)
-        threads = (threads as i64)
-        git_commit = (runner::git_commit())
-        scale = (crate::merge::scale_name(opts.scale))
-        total_wall_seconds = total
-        case_labels = (results.iter().map(|r| r.label.clone()).collect::<Vec<String>>())
-        case_wall_seconds = (results.iter().map(|r| r.wall_seconds).collect::<Vec<f64>>())
-        case_particle_updates = (results.iter().map(|r| r.particle_updates as i64).collect::<Vec<i64>>())
-        experiment_file = text
-    };
-    std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;
+    runner::CaseRecord {
+        name: &exp.experiment.name,
+        seed,
+        threads,
+        scale: opts.scale,
+        total_wall_seconds: total,
+        cases: results
+            .iter()
+            .map(|r| runner::CaseCost {
+                label: r.label.clone(),
+                wall_seconds: r.wall_seconds,
+                particle_updates: r.particle_updates,
+            })
+            .collect(),
+        experiment_file: &text,
+    }
+    .write(&out)?;
     Ok((md, results))
 }

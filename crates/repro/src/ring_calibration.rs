@@ -221,16 +221,13 @@ impl CalibrationExperiment {
         )?;
         let n = &self.numerics;
         c.within("numerics.hfact", n.hfact, 0.8, 2.0)?;
-        c.positive_up_to("numerics.courant", n.courant, 1.0)?;
-        c.positive_up_to("numerics.acceleration_factor", n.acceleration_factor, 1.0)?;
-        c.positive_up_to("numerics.orbit_fraction", n.orbit_fraction, 0.5)?;
-        c.real(
-            "numerics.h_tolerance",
+        c.step_control(
+            n.courant,
+            n.acceleration_factor,
+            n.orbit_fraction,
             n.h_tolerance,
-            n.h_tolerance > 0.0 && n.h_tolerance < 0.1,
-            "(0, 0.1)",
+            n.max_levels,
         )?;
-        c.count("numerics.max_levels", n.max_levels as usize, 1, 40)?;
         let inner = self.ring.radius - self.ring.truncation * self.ring.width;
         c.real(
             "numerics.accretion_radius",
@@ -1022,18 +1019,22 @@ pub fn repro(
         &|a| series_on(a, &exp, &runs),
         &|a| series_on(a, &exp, &runs),
     )?;
-    let record = toml::toml! {
-        experiment = (name.clone())
-        seed = (exp.experiment.seed as i64)
-        threads = (threads as i64)
-        git_commit = (runner::git_commit())
-        scale = (crate::merge::scale_name(opts.scale))
-        total_wall_seconds = total
-        case_labels = (runs.iter().map(|r| run_label(&r.case.label, r.particles, r.realisation)).collect::<Vec<String>>())
-        case_wall_seconds = (runs.iter().map(|r| r.wall_seconds).collect::<Vec<f64>>())
-        case_particle_updates = (runs.iter().map(|r| r.particle_updates as i64).collect::<Vec<i64>>())
-        experiment_file = text
-    };
-    std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;
+    runner::CaseRecord {
+        name,
+        seed: exp.experiment.seed,
+        threads,
+        scale: opts.scale,
+        total_wall_seconds: total,
+        cases: runs
+            .iter()
+            .map(|r| runner::CaseCost {
+                label: run_label(&r.case.label, r.particles, r.realisation),
+                wall_seconds: r.wall_seconds,
+                particle_updates: r.particle_updates,
+            })
+            .collect(),
+        experiment_file: &text,
+    }
+    .write(&out)?;
     Ok((md, runs))
 }

@@ -308,3 +308,45 @@ impl CriterionPercent {
         }
     }
 }
+
+/// One case's cost, for [`write_case_record`].
+pub struct CaseCost {
+    pub label: String,
+    pub wall_seconds: f64,
+    pub particle_updates: u64,
+}
+
+/// `run.toml` of a kind that runs its cases in one process and keeps nothing between runs
+/// (the cross-code ring, the Keplerian ring, the viscosity calibration): the experiment, the
+/// seed, threads, commit and scale, the total and each case's wall time and particle updates,
+/// and the experiment file as read.
+pub struct CaseRecord<'a> {
+    pub name: &'a str,
+    pub seed: u64,
+    pub threads: usize,
+    pub scale: crate::Scale,
+    pub total_wall_seconds: f64,
+    pub cases: Vec<CaseCost>,
+    pub experiment_file: &'a str,
+}
+
+impl CaseRecord<'_> {
+    /// Writes `<out>/run.toml`.
+    pub fn write(&self, out: &Path) -> anyhow::Result<()> {
+        let cases = &self.cases;
+        let record = toml::toml! {
+            experiment = (self.name)
+            seed = (self.seed as i64)
+            threads = (self.threads as i64)
+            git_commit = (git_commit())
+            scale = (crate::merge::scale_name(self.scale))
+            total_wall_seconds = (self.total_wall_seconds)
+            case_labels = (cases.iter().map(|c| c.label.clone()).collect::<Vec<String>>())
+            case_wall_seconds = (cases.iter().map(|c| c.wall_seconds).collect::<Vec<f64>>())
+            case_particle_updates = (cases.iter().map(|c| c.particle_updates as i64).collect::<Vec<i64>>())
+            experiment_file = (self.experiment_file)
+        };
+        std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;
+        Ok(())
+    }
+}

@@ -209,6 +209,28 @@ impl<'a> Checker<'a> {
         }
     }
 
+    /// The engine's step control under `numerics.`: the Courant and acceleration factors in
+    /// (0, 1], the orbit fraction in (0, 0.5], the tolerance on h in (0, 0.1), 1-40 levels.
+    pub fn step_control(
+        &self,
+        courant: f64,
+        acceleration_factor: f64,
+        orbit_fraction: f64,
+        h_tolerance: f64,
+        max_levels: u32,
+    ) -> Result<(), ConfigError> {
+        self.count("numerics.max_levels", max_levels as usize, 1, 40)?;
+        self.positive_up_to("numerics.courant", courant, 1.0)?;
+        self.positive_up_to("numerics.acceleration_factor", acceleration_factor, 1.0)?;
+        self.positive_up_to("numerics.orbit_fraction", orbit_fraction, 0.5)?;
+        self.real(
+            "numerics.h_tolerance",
+            h_tolerance,
+            h_tolerance > 0.0 && h_tolerance < 0.1,
+            "(0, 0.1)",
+        )
+    }
+
     /// The sample interval of a run of `duration` years: a positive part of it, and at most
     /// [`MAX_SAMPLES`] samples.
     pub fn sample_interval(&self, key: &str, dt: f64, duration: f64) -> Result<(), ConfigError> {
