@@ -165,7 +165,7 @@ fn check_refuses_what_the_calibration_cannot_measure() {
         "numerics.accretion_radius",
     );
     refused(
-        "fit_from_orbits = 0.5",
+        "fit_from_orbits = 1.0",
         "fit_from_orbits = 2.95",
         "run.fit_from_orbits",
     );
