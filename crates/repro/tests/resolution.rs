@@ -204,12 +204,14 @@ fn the_calibration_sets_kanagawas_depth_beside_the_gap_floor() {
         let d = dir.join(name);
         std::fs::create_dir_all(&d).unwrap();
         std::fs::write(d.join("run.toml"), "scale = \"paper\"\n").unwrap();
+        // n2 ran B alone: NK, calibrated, has no row there.
+        let cases = if name == "n1" { 2 } else { 1 };
         let mut frame = df!(
-            "case" => ["B", "NK"],
-            "gap_depth" => [0.5, 0.5],
-            "gap_floor" => [0.30, 0.25],
-            "smoothing_length_at_orbit_au" => [0.2, 0.2],
-            "particles" => [particles, particles],
+            "case" => &["B", "NK"][..cases],
+            "gap_depth" => &[0.5, 0.5][..cases],
+            "gap_floor" => &[0.30, 0.25][..cases],
+            "smoothing_length_at_orbit_au" => &[0.2, 0.2][..cases],
+            "particles" => &[particles, particles][..cases],
         )
         .unwrap();
         ParquetWriter::new(std::fs::File::create(d.join(format!("{name}.parquet"))).unwrap())
@@ -265,6 +267,12 @@ fn the_calibration_sets_kanagawas_depth_beside_the_gap_floor() {
     // NK's ring measured no viscosity: no estimate.
     assert!(md.contains("| NK | α=1.0 NK | -2.000e-5 |"), "{md}");
     assert!(md.contains("| 0.250 | — | — |"), "{md}");
+    // A case a member did not run is left out of that member's rows, not written as NaN.
+    assert!(
+        !md.contains("| NK | α=1.0 NK | -2.000e-5 | 0.1000 | 2000 |"),
+        "{md}"
+    );
+    assert!(!md.contains("NaN"), "{md}");
     assert!(dir.join("out/gap_profiles.png").exists() && dir.join("out/against_n.svg").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

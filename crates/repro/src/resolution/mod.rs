@@ -323,7 +323,7 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
     md.push_str(&format!(
         "\n{a} − {b} against N{}, and whether its sign holds at every N:\n\n",
         if several {
-            " (mean of the paired differences ± its standard error where a member has several realisations, with the verdict on its 95 % interval)"
+            " (mean of the paired differences ± its standard error where a member has several realisations, with the verdict on its 95 % interval: \"holds\" above zero, \"reversed\" below, \"within the scatter\" across it)"
         } else {
             ""
         }
@@ -419,7 +419,11 @@ fn kanagawa_markdown(
         .collect::<anyhow::Result<_>>()?;
     for (label, (row, ring)) in &rows {
         for (m, &(q, h_over_r)) in members.iter().zip(&discs) {
-            let h = mean(&m.values(label, "smoothing_length_at_orbit_au")?);
+            let hs = m.values(label, "smoothing_length_at_orbit_au")?;
+            if hs.is_empty() {
+                continue; // this member did not run the case: no row, rather than NaN
+            }
+            let h = mean(&hs);
             let floor = mean(&m.values(label, "gap_floor")?);
             let scaled = ring.at_smoothing_length(h);
             s.push_str(&format!(
