@@ -198,17 +198,27 @@ where
             .map(|p| p.1 + p.2)
             .fold(f64::NEG_INFINITY, f64::max);
         let pad = 0.08 * (y_hi - y_lo).max(1e-12 * y_hi.abs().max(1e-300));
+        // The ticks are the members' N: a log axis's own ticks (powers of ten and their
+        // multiples) would label only one of 50 000-500 000.
+        // Three significant digits of the panel's span (counts get none).
+        let decimals = (2.0 - (y_hi - y_lo + 2.0 * pad).log10().floor()).clamp(0.0, 6.0) as usize;
+        let mut ticks: Vec<f64> = all.iter().map(|p| p.0).collect();
+        ticks.sort_by(f64::total_cmp);
+        ticks.dedup();
         let mut chart = ChartBuilder::on(&panel)
             .caption(title, ("sans-serif", 14))
             .margin(8)
             .x_label_area_size(30)
             .y_label_area_size(55)
-            .build_cartesian_2d((n_lo..n_hi).log_scale(), (y_lo - pad)..(y_hi + pad))?;
+            .build_cartesian_2d(
+                (n_lo..n_hi).log_scale().with_key_points(ticks),
+                (y_lo - pad)..(y_hi + pad),
+            )?;
         chart
             .configure_mesh()
             .x_desc("N")
             .x_label_formatter(&|v| format!("{:.0}k", v / 1e3))
-            .y_label_formatter(&|v| format!("{v:.3}"))
+            .y_label_formatter(&|v| format!("{v:.decimals$}"))
             .label_style(("sans-serif", 11))
             .draw()?;
         for (k, (case, points)) in per_case.iter().enumerate() {
