@@ -309,7 +309,7 @@ impl CriterionPercent {
     }
 }
 
-/// One case's cost, for [`write_case_record`].
+/// One case's cost, in a [`CaseRecord`].
 pub struct CaseCost {
     pub label: String,
     pub wall_seconds: f64,

@@ -10,7 +10,7 @@
 //! paired difference with the verdict on its 95 % interval (as the ensembles judge the
 //! paper's orderings, [`crate::ensemble`]). With `[study.calibration]` it sets each
 //! switch's gap floor beside the depth of Kanagawa et al. (2015) ([`calibration`]); it
-//! draws the members' Σ/Σ₀ profiles and every quantity against N ([`plots`]).
+//! draws the members' Σ/Σ₀ profiles and every quantity against N (`plots`).
 
 pub mod calibration;
 mod plots;

@@ -30,7 +30,7 @@ pub type RingRun = (
 /// Loads a ring-layout file at the options' scale, keeps the selected cases, and runs them
 /// (through the options' run cache) into the output directory it creates. After Ctrl-C it
 /// writes the finished cases (with `kept`, rows an earlier run left that a resumed run
-/// keeps) as [`write_stopped`] says, and returns a [`runner::Stopped`] that lists them.
+/// keeps) as `write_stopped` says, and returns a [`runner::Stopped`] that lists them.
 pub fn run_ring_file(
     file: &Path,
     root: &Path,
