@@ -42,6 +42,14 @@ fn main() -> anyhow::Result<()> {
         units::isothermal_sound_speed(exp.physics.temperature, exp.physics.mean_molecular_weight);
     let (courant, beta) = (config.courant, config.beta);
     let star = exp.disc.star_mass;
+    if exp.planet.motion != repro::planet_disc::PlanetMotion::Circular {
+        bail!(
+            "{}: the planet's position is known here for `motion = \"circular\"` only",
+            file.display()
+        );
+    }
+    let planet = exp.point_masses()[1];
+    let hill = exp.planet_mass_and_hill_radius().1;
     println!(
         "| snapshot | N | t (yr) | median h/H | median a/(Ω h) | sound part | approach part | ⟨1/dt⟩ | engine levels | {} |",
         zone_names().join(" | ")
@@ -82,6 +90,8 @@ fn main() -> anyhow::Result<()> {
         let mut approach_part = 0.0;
         let mut levels = 0.0;
         let mut by_zone = [0.0; ZONES.len() + 1];
+        let planet_at = planet.position::<2>(units::years_to_code(snap.time_years));
+        let (mut near_planet, mut near_planet_count) = (0.0, 0usize);
         let mut h_over_scale_height = Vec::with_capacity(n);
         let mut approach_over_shear = Vec::with_capacity(n);
         for (i, list) in neighbours.iter().enumerate() {
@@ -108,6 +118,10 @@ fn main() -> anyhow::Result<()> {
             let rate = f64::from(1u32 << sim.levels()[i]) / dt_max_years;
             levels += rate;
             by_zone[ZONES.iter().take_while(|&&edge| radius >= edge).count()] += rate;
+            if (x - planet_at).norm() < 2.0 * hill {
+                near_planet += rate;
+                near_planet_count += 1;
+            }
             h_over_scale_height.push(h * omega / c);
             approach_over_shear.push(a / (omega * h));
         }
@@ -129,7 +143,7 @@ fn main() -> anyhow::Result<()> {
             })
             .collect();
         println!(
-            "| {} | {n} | {:.1} | {:.3} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} | {} |",
+            "| {} | {n} | {:.1} | {:.3} | {:.3} | {:.2} | {:.2} | {:.2} | {:.2} | {} | {:.1} % ({near_planet_count}) |",
             Path::new(path)
                 .file_name()
                 .map_or(path.clone(), |s| s.to_string_lossy().into()),
@@ -140,7 +154,8 @@ fn main() -> anyhow::Result<()> {
             approach_part / nf,
             (sound + approach_part) / nf,
             levels / nf,
-            shares.join(" | ")
+            shares.join(" | "),
+            100.0 * near_planet / levels
         );
     }
     Ok(())
