@@ -5,6 +5,7 @@
 //! - [`ring`]: the ring-spreading measures (Σ_max, δΣ, its least-squares trend, the radial
 //!   variance and the effective viscosity it implies);
 //! - [`gap`]: a planet's gap in Σ/Σ₀ (trough minima, widths) and Kanagawa et al.'s depth;
+//! - [`courant`]: each particle's Courant step split into the sound and the approach part;
 //! - [`dissipation`]: the viscous dissipation split by the term of Π_ij it comes from;
 //! - [`alignment`]: prograde and retrograde linear alignments of close neighbours (δA±);
 //! - [`map`]: SPH interpolation of Σ onto a grid or points;
@@ -12,6 +13,7 @@
 //! - [`stats`]: summary statistics of a per-particle quantity (switch values).
 
 pub mod alignment;
+pub mod courant;
 pub mod dissipation;
 pub mod gap;
 pub mod map;

@@ -16,9 +16,11 @@
 //! depend on h at all. The example prints both parts, the ratio a/(Ω h) and h/H, and, for
 //! comparison, the updates per particle-year of the engine's own block levels on the same
 //! particles (each step rounded down to dt_max/2^l). a_i is taken over the engine's symmetric
-//! neighbour list, as the force loop takes it.
+//! neighbour list, as the force loop takes it ([`diagnostics::courant`], whose test checks
+//! the engine's levels against it).
 
 use anyhow::{Context, bail};
+use diagnostics::courant::courant_rates;
 use repro::planet_disc::PlanetExperiment;
 use sph_core::{Particles, Simulation, Vector, units};
 use std::path::Path;
@@ -94,27 +96,24 @@ fn main() -> anyhow::Result<()> {
         let (mut near_planet, mut near_planet_count) = (0.0, 0usize);
         let mut h_over_scale_height = Vec::with_capacity(n);
         let mut approach_over_shear = Vec::with_capacity(n);
-        for (i, list) in neighbours.iter().enumerate() {
+        let budget = courant_rates(
+            &p.position,
+            &p.velocity,
+            &p.smoothing_length,
+            neighbours,
+            &p.sound_speed,
+            beta,
+            courant,
+        );
+        for (i, r) in budget.iter().enumerate() {
             let x = p.position[i];
-            let v = p.velocity[i];
-            let a = list
-                .iter()
-                .map(|&j| {
-                    let dx = x - p.position[j as usize];
-                    let r = dx.norm();
-                    if r == 0.0 {
-                        0.0
-                    } else {
-                        (-(v - p.velocity[j as usize]).dot(&dx) / r).max(0.0)
-                    }
-                })
-                .fold(0.0, f64::max);
+            let a = r.approach_speed;
             let h = p.smoothing_length[i];
             let radius = x.norm();
             let omega = (units::G * star / radius.powi(3)).sqrt();
             let per_year = |rate: f64| rate * units::years_to_code(1.0);
-            sound += per_year(c / (courant * h));
-            approach_part += per_year(beta * a / (courant * h));
+            sound += per_year(r.sound_rate);
+            approach_part += per_year(r.approach_rate);
             let rate = f64::from(1u32 << sim.levels()[i]) / dt_max_years;
             levels += rate;
             by_zone[ZONES.iter().take_while(|&&edge| radius >= edge).count()] += rate;
