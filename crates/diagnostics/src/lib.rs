@@ -6,6 +6,7 @@
 //!   variance and the effective viscosity it implies);
 //! - [`gap`]: a planet's gap in Σ/Σ₀ (trough minima, widths) and Kanagawa et al.'s depth;
 //! - [`courant`]: each particle's Courant step split into the sound and the approach part;
+//! - [`wake`]: a planet's linear wake azimuth (Rafikov 2002) and Σ's contrast along it;
 //! - [`dissipation`]: the viscous dissipation split by the term of Π_ij it comes from;
 //! - [`alignment`]: prograde and retrograde linear alignments of close neighbours (δA±);
 //! - [`map`]: SPH interpolation of Σ onto a grid or points;
@@ -21,3 +22,4 @@ pub mod periodogram;
 pub mod profile;
 pub mod ring;
 pub mod stats;
+pub mod wake;
