@@ -59,7 +59,8 @@ pub fn cell_to_error(values: &[f64], single: impl Fn(f64) -> String) -> String {
     if e.n == 0 {
         return "—".to_owned();
     }
-    if e.n < 2 || !e.standard_error.is_finite() || e.standard_error <= 0.0 {
+    // An error at round-off (equal members whose mean is not exact, 6e-16 on 3.73) is none.
+    if e.n < 2 || !e.standard_error.is_finite() || e.standard_error <= 1e-12 * e.mean.abs() {
         return single(e.mean);
     }
     // The leading digit of the error, read a hair above its value so that an error that is
@@ -305,6 +306,12 @@ mod tests {
         assert_eq!(cell_to_error(&[-2.0, -2.4], single), "-2.2 ± 0.2");
         assert_eq!(cell_to_error(&[2.5], single), "2.500");
         assert_eq!(cell_to_error(&[2.5, 2.5], single), "2.500");
+        // Equal members whose mean and error carry round-off (a gap width of whole radial
+        // bins) have no error, not 16 decimals of it.
+        let w = 56.0 / 15.0;
+        let bins = [w, 56.0 / 15.0 * (1.0 + f64::EPSILON), w];
+        assert!(Ensemble::of(&bins).standard_error > 0.0);
+        assert_eq!(cell_to_error(&bins, single), "3.733");
         assert_eq!(cell_to_error(&[], single), "—");
     }
 

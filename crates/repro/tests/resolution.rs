@@ -69,7 +69,7 @@ fn the_study_tabulates_the_members_and_follows_the_sign_of_b_minus_nk() {
         "{md}"
     );
     assert!(
-        md.contains("| wake contrast at 9 au | NK | 3.2000 | 3.2000 | 3.2000 |"),
+        md.contains("| wake contrast at 9 au | NK | 3.200 | 3.200 | 3.200 |"),
         "{md}"
     );
     assert!(
@@ -162,9 +162,9 @@ fn a_member_with_several_realisations_enters_as_its_mean_and_paired_scatter() {
         md.contains("| quantity | case | N = 1000 (s1, 3 realisations) | N = 2000 (n2) |"),
         "{md}"
     );
-    // s.e. of (0.49, 0.50, 0.51): sd 0.01, over √3 = 0.0058.
+    // s.e. of (0.49, 0.50, 0.51): sd 0.01, over √3 = 0.0058, written to its one digit.
     assert!(
-        md.contains("| gap depth Σ/Σ₀ at R_p | B | 0.5000 ± 0.0058 | 0.4900 |"),
+        md.contains("| gap depth Σ/Σ₀ at R_p | B | 0.500 ± 0.006 | 0.4900 |"),
         "{md}"
     );
     assert!(

@@ -16,7 +16,7 @@ pub mod calibration;
 mod plots;
 
 use crate::config::{ConfigError, Meta};
-use crate::ensemble::{cell, paired_values};
+use crate::ensemble::{cell_to_error, paired_values};
 use crate::runner::RunOptions;
 use crate::validate::{Checker, Validate};
 use anyhow::Context;
@@ -307,13 +307,21 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
     md.push_str(&"---|".repeat(members.len()));
     md.push('\n');
     let mut rows = Rows::default();
-    let four = |v: f64| format!("{v:.4}");
+    // One member's value to four significant digits; several members' to their error.
+    let four = |v: f64| {
+        let magnitude = if v == 0.0 || !v.is_finite() {
+            0
+        } else {
+            v.abs().log10().floor() as i32
+        };
+        format!("{v:.*}", (3 - magnitude).max(0) as usize)
+    };
     for (column, title) in &quantities {
         for case in &cases {
             md.push_str(&format!("| {title} | {case} |"));
             for m in &members {
                 let values: Vec<f64> = m.values(case, column)?.iter().map(|p| p.1).collect();
-                md.push_str(&format!(" {} |", cell(&values, four)));
+                md.push_str(&format!(" {} |", cell_to_error(&values, four)));
                 rows.push(column, case, m.particles, &Ensemble::of(&values));
             }
             md.push('\n');
