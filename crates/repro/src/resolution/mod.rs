@@ -308,14 +308,7 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
     md.push('\n');
     let mut rows = Rows::default();
     // One member's value to four significant digits; several members' to their error.
-    let four = |v: f64| {
-        let magnitude = if v == 0.0 || !v.is_finite() {
-            0
-        } else {
-            v.abs().log10().floor() as i32
-        };
-        format!("{v:.*}", (3 - magnitude).max(0) as usize)
-    };
+    let four = |v: f64| crate::report::significant_plain(v, 4);
     for (column, title) in &quantities {
         for case in &cases {
             md.push_str(&format!("| {title} | {case} |"));
