@@ -69,10 +69,9 @@ fn main() -> anyhow::Result<()> {
             );
         }
         let n = snap.mass.len();
-        let vector = |col: &[Vec<f64>], i: usize| Vector::<2>::new(col[0][i], col[1][i]);
         let mut particles = Particles::new(
-            (0..n).map(|i| vector(&snap.position, i)).collect(),
-            (0..n).map(|i| vector(&snap.velocity, i)).collect(),
+            snap.positions::<2>(),
+            snap.velocities::<2>(),
             snap.mass.clone(),
             snap.smoothing_length[0],
         )?;
@@ -88,6 +87,8 @@ fn main() -> anyhow::Result<()> {
         let p = sim.switch_context().particles;
         let neighbours = sim.neighbour_lists();
         let dt_max_years = units::code_to_years(config.dt_max);
+        // Rates are per code time unit; this many of them make a year.
+        let code_year = units::years_to_code(1.0);
         let mut sound = 0.0;
         let mut approach_part = 0.0;
         let mut levels = 0.0;
@@ -111,9 +112,8 @@ fn main() -> anyhow::Result<()> {
             let h = p.smoothing_length[i];
             let radius = x.norm();
             let omega = (units::G * star / radius.powi(3)).sqrt();
-            let per_year = |rate: f64| rate * units::years_to_code(1.0);
-            sound += per_year(r.sound_rate);
-            approach_part += per_year(r.approach_rate);
+            sound += r.sound_rate * code_year;
+            approach_part += r.approach_rate * code_year;
             let rate = f64::from(1u32 << sim.levels()[i]) / dt_max_years;
             levels += rate;
             by_zone[ZONES.iter().take_while(|&&edge| radius >= edge).count()] += rate;

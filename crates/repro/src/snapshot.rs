@@ -9,7 +9,7 @@
 
 use anyhow::Context;
 use polars::prelude::*;
-use sph_core::{Simulation, units};
+use sph_core::{Simulation, Vector, units};
 use std::path::Path;
 
 /// The code units, as the metadata states them.
@@ -57,6 +57,17 @@ impl ParticleSnapshot {
             mass: p.mass.clone(),
             av_multiplier: p.av_multiplier.clone(),
         }
+    }
+
+    /// The positions as vectors (the columns are one per dimension; `D` must be the
+    /// snapshot's `dimensions`).
+    pub fn positions<const D: usize>(&self) -> Vec<Vector<D>> {
+        vectors(&self.position)
+    }
+
+    /// The velocities as vectors, as [`Self::positions`].
+    pub fn velocities<const D: usize>(&self) -> Vec<Vector<D>> {
+        vectors(&self.velocity)
     }
 
     /// The snapshot as a frame with the columns named above.
@@ -222,4 +233,12 @@ pub fn read_positions_and_masses(
         .map(|(&x, &y)| sph_core::Vector::<2>::new(x, y))
         .collect();
     Ok((position, snap.mass))
+}
+
+/// Per-dimension columns as one vector per particle.
+fn vectors<const D: usize>(columns: &[Vec<f64>]) -> Vec<Vector<D>> {
+    let n = columns.first().map_or(0, Vec::len);
+    (0..n)
+        .map(|i| Vector::<D>::from_fn(|k, _| columns[k][i]))
+        .collect()
 }

@@ -210,8 +210,6 @@ fn our_input<const D: usize>(
             path.display()
         );
     }
-    let vector = |c: &[Vec<f64>], i: usize| Vector::<D>::from_fn(|k, _| c[k][i]);
-    let n = snap.mass.len();
     Ok(Input {
         path: path.to_path_buf(),
         format: format!("sph-av {}D Parquet snapshot ({})", D, snap.kernel),
@@ -220,8 +218,8 @@ fn our_input<const D: usize>(
                 .into(),
         ],
         time_years: snap.time_years,
-        position: (0..n).map(|i| vector(&snap.position, i)).collect(),
-        velocity: Some((0..n).map(|i| vector(&snap.velocity, i)).collect()),
+        position: snap.positions::<D>(),
+        velocity: Some(snap.velocities::<D>()),
         mass: snap.mass,
         smoothing_length: snap.smoothing_length,
         hfact: snap.hfact,
