@@ -58,6 +58,28 @@ pub fn interpolate_points(
         .collect()
 }
 
+/// Σ on circles about the origin, each sampled at `samples` equal steps of azimuth from
+/// φ = 0: the azimuths and, per radius, Σ at them (one neighbour tree for all circles).
+pub fn interpolate_on_circles(
+    kernel: Kernel,
+    position: &[Vector<2>],
+    mass: &[f64],
+    smoothing_length: &[f64],
+    radii: &[f64],
+    samples: usize,
+) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let phi: Vec<f64> = (0..samples)
+        .map(|k| 2.0 * std::f64::consts::PI * k as f64 / samples as f64)
+        .collect();
+    let points: Vec<(f64, f64)> = radii
+        .iter()
+        .flat_map(|&r| phi.iter().map(move |&p| (r * p.cos(), r * p.sin())))
+        .collect();
+    let sigma = interpolate_points(kernel, position, mass, smoothing_length, &points);
+    let circles = sigma.chunks(samples.max(1)).map(<[f64]>::to_vec).collect();
+    (phi, circles)
+}
+
 /// Σ on the cells of `grid` (its `value` is replaced).
 pub fn surface_density_grid(
     kernel: Kernel,

@@ -13,14 +13,11 @@
 //! prescribed circular orbit puts it at the snapshot's time.
 
 use anyhow::{Context, bail};
-use diagnostics::map::interpolate_points;
+use diagnostics::map::interpolate_on_circles;
 use diagnostics::wake::{circle_peak, linear_wake_azimuth};
-use repro::planet_disc::{PlanetExperiment, PlanetMotion, aspect_ratio_at_orbit};
+use repro::planet_disc::{PlanetExperiment, PlanetMotion, WAKE_SAMPLES, aspect_ratio_at_orbit};
 use sph_core::{Vector, units};
-use std::f64::consts::PI;
 use std::path::Path;
-
-const SAMPLES: usize = 720;
 
 fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -42,7 +39,7 @@ fn main() -> anyhow::Result<()> {
     let orbit = exp.planet.orbit_radius;
     let aspect_ratio = aspect_ratio_at_orbit(&exp);
     println!(
-        "H/R at the orbit {aspect_ratio:.4}; Σ at {SAMPLES} azimuths; the gas within 2 R_H = {:.2} au of the planet left out\n",
+        "H/R at the orbit {aspect_ratio:.4}; Σ at {WAKE_SAMPLES} azimuths; the gas within 2 R_H = {:.2} au of the planet left out\n",
         2.0 * hill
     );
     println!(
@@ -59,39 +56,32 @@ fn main() -> anyhow::Result<()> {
                 snap.dimensions
             );
         }
-        let n = snap.mass.len();
-        let position: Vec<Vector<2>> = (0..n)
-            .map(|i| Vector::<2>::new(snap.position[0][i], snap.position[1][i]))
-            .collect();
+        let position = snap.positions::<2>();
         let at = planet.position::<2>(units::years_to_code(snap.time_years));
         let planet_azimuth = at[1].atan2(at[0]);
         let name = Path::new(path)
             .file_name()
             .map_or(path.clone(), |s| s.to_string_lossy().into());
-        for (slot, &radius) in exp.output.wake_radii.iter().enumerate() {
-            let phi: Vec<f64> = (0..SAMPLES)
-                .map(|k| 2.0 * PI * k as f64 / SAMPLES as f64)
-                .collect();
-            let points: Vec<(f64, f64)> = phi
+        let (phi, circles) = interpolate_on_circles(
+            exp.numerics.kernel,
+            &position,
+            &snap.mass,
+            &snap.smoothing_length,
+            &exp.output.wake_radii,
+            WAKE_SAMPLES,
+        );
+        for (slot, (&radius, sigma)) in exp.output.wake_radii.iter().zip(&circles).enumerate() {
+            let near: Vec<bool> = phi
                 .iter()
-                .map(|&p| (radius * p.cos(), radius * p.sin()))
-                .collect();
-            let sigma = interpolate_points(
-                exp.numerics.kernel,
-                &position,
-                &snap.mass,
-                &snap.smoothing_length,
-                &points,
-            );
-            let near: Vec<bool> = points
-                .iter()
-                .map(|&(x, y)| (Vector::<2>::new(x, y) - at).norm() < 2.0 * hill)
+                .map(|&p| {
+                    (Vector::<2>::new(radius * p.cos(), radius * p.sin()) - at).norm() < 2.0 * hill
+                })
                 .collect();
             let linear = linear_wake_azimuth(radius, orbit, aspect_ratio, 0.0);
             let whole = sigma.iter().copied().fold(0.0, f64::max)
-                / (sigma.iter().sum::<f64>() / SAMPLES as f64);
+                / (sigma.iter().sum::<f64>() / WAKE_SAMPLES as f64);
             let (peak, ratio, contrast, left_out) =
-                match circle_peak(&phi, &sigma, &near, planet_azimuth) {
+                match circle_peak(&phi, sigma, &near, planet_azimuth) {
                     Some(p) => {
                         peaks[slot].push((p.azimuth_from_planet, p.contrast));
                         (

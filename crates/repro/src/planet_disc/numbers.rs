@@ -3,10 +3,13 @@
 
 use super::{PlanetCaseResult, PlanetExperiment};
 use diagnostics::dissipation::{DissipationSplit, dissipation_split};
-use diagnostics::map::interpolate_points;
+use diagnostics::map::interpolate_on_circles;
 use diagnostics::profile::Profile;
 use serde::{Deserialize, Serialize};
 use sph_core::{Particles, Simulation, Vector, units};
+
+/// Azimuths at which each wake circle's Σ is sampled for its contrast.
+pub const WAKE_SAMPLES: usize = 720;
 
 /// The numbers of one case (see the module documentation).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -175,25 +178,17 @@ pub fn numbers(
         .map(|i| p.smoothing_length[i])
         .collect();
     let smoothing_length_at_orbit = at_orbit.iter().sum::<f64>() / at_orbit.len().max(1) as f64;
-    let phi_samples = 720;
-    let wake_contrast = exp
-        .output
-        .wake_radii
+    let (_, circles) = interpolate_on_circles(
+        exp.numerics.kernel,
+        &p.position,
+        &p.mass,
+        &p.smoothing_length,
+        &exp.output.wake_radii,
+        WAKE_SAMPLES,
+    );
+    let wake_contrast = circles
         .iter()
-        .map(|&radius| {
-            let pts: Vec<(f64, f64)> = (0..phi_samples)
-                .map(|k| {
-                    let phi = 2.0 * std::f64::consts::PI * k as f64 / phi_samples as f64;
-                    (radius * phi.cos(), radius * phi.sin())
-                })
-                .collect();
-            let s = interpolate_points(
-                exp.numerics.kernel,
-                &p.position,
-                &p.mass,
-                &p.smoothing_length,
-                &pts,
-            );
+        .map(|s| {
             let mean = s.iter().sum::<f64>() / s.len() as f64;
             s.iter().copied().fold(0.0, f64::max) / mean
         })
