@@ -53,12 +53,12 @@ fn main() -> anyhow::Result<()> {
     let planet = exp.point_masses()[1];
     let hill = exp.planet_mass_and_hill_radius().1;
     println!(
-        "| snapshot | N | t (yr) | median h/H | median a/(Ω h) | sound part | approach part | ⟨1/dt⟩ | engine levels | {} |",
+        "| snapshot | N | t (yr) | median h/H | median a/(Ω h) | sound part | approach part | ⟨1/dt⟩ | engine levels | {} | updates (particles) within 2 R_H of the planet |",
         zone_names().join(" | ")
     );
     println!(
         "|---|---|---|---|---|---|---|---|---|{}",
-        "---|".repeat(ZONES.len() + 1)
+        "---|".repeat(ZONES.len() + 2)
     );
     for path in &args[2..] {
         let snap = repro::snapshot::read(Path::new(path))?;
