@@ -59,15 +59,28 @@ pub fn cell_to_error(values: &[f64], single: impl Fn(f64) -> String) -> String {
     if e.n == 0 {
         return "—".to_owned();
     }
-    // An error at round-off (equal members whose mean is not exact, 6e-16 on 3.73) is none.
-    if e.n < 2 || !e.standard_error.is_finite() || e.standard_error <= 1e-12 * e.mean.abs() {
-        return single(e.mean);
+    match (e.n >= 2)
+        .then(|| to_error(e.mean, e.standard_error))
+        .flatten()
+    {
+        Some((mean, error)) => format!("{mean} ± {error}"),
+        None => single(e.mean),
+    }
+}
+
+/// A mean and its error written to the error's precision, [`cell_to_error`]'s rule: the error
+/// to one significant digit (two when that digit is 1), the mean to the same decimal place.
+/// None when the error is not finite or is at round-off of the mean (equal members whose mean
+/// is not exact: 6e-16 on 3.73), which is no error.
+pub fn to_error(mean: f64, error: f64) -> Option<(String, String)> {
+    if !error.is_finite() || error <= 1e-12 * mean.abs() {
+        return None;
     }
     // The leading digit of the error, read a hair above its value so that an error that is
     // 0.2 up to round-off (0.19999999999999996) counts as 0.2, not as 0.1999.
-    let error = e.standard_error * (1.0 + 1e-9);
-    let exponent = error.log10().floor() as i32;
-    let leading = error / 10f64.powi(exponent);
+    let read = error * (1.0 + 1e-9);
+    let exponent = read.log10().floor() as i32;
+    let leading = read / 10f64.powi(exponent);
     let last_digit = if leading < 2.0 {
         exponent - 1
     } else {
@@ -76,13 +89,10 @@ pub fn cell_to_error(values: &[f64], single: impl Fn(f64) -> String) -> String {
     let decimals = (-last_digit).max(0) as usize;
     let quantum = 10f64.powi(last_digit);
     let round = |v: f64| (v / quantum).round() * quantum;
-    format!(
-        "{:.*} ± {:.*}",
-        decimals,
-        round(e.mean),
-        decimals,
-        round(e.standard_error)
-    )
+    Some((
+        format!("{:.*}", decimals, round(mean)),
+        format!("{:.*}", decimals, round(error)),
+    ))
 }
 
 /// [`cell_to_error`] in scientific notation, mean and error in the mean's power of ten:
@@ -313,6 +323,17 @@ mod tests {
         assert!(Ensemble::of(&bins).standard_error > 0.0);
         assert_eq!(cell_to_error(&bins, single), "3.733");
         assert_eq!(cell_to_error(&[], single), "—");
+    }
+
+    #[test]
+    fn a_mean_and_its_error_share_the_error_s_last_digit() {
+        let pair = |m: &str, e: &str| Some((m.to_owned(), e.to_owned()));
+        assert_eq!(to_error(70.6667, 5.0442), pair("71", "5"));
+        assert_eq!(to_error(-0.10516, 0.00937), pair("-0.105", "0.009"));
+        assert_eq!(to_error(0.0594, 0.0157), pair("0.059", "0.016"));
+        assert_eq!(to_error(3.73, 0.0), None);
+        assert_eq!(to_error(3.73, 4e-16), None);
+        assert_eq!(to_error(1.0, f64::NAN), None);
     }
 
     #[test]

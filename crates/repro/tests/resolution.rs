@@ -73,7 +73,7 @@ fn the_study_tabulates_the_members_and_follows_the_sign_of_b_minus_nk() {
         "{md}"
     );
     assert!(
-        md.contains("- gap depth Σ/Σ₀ at R_p: -0.0200 (N = 1000), -0.0100 (N = 2000), -0.0050 (N = 4000): keeps its sign"),
+        md.contains("- gap depth Σ/Σ₀ at R_p: -0.0200 (N = 1000), -0.0100 (N = 2000), -0.00500 (N = 4000): keeps its sign"),
         "{md}"
     );
     // A member whose difference turns over.
@@ -84,7 +84,7 @@ fn the_study_tabulates_the_members_and_follows_the_sign_of_b_minus_nk() {
     member(&dir, "n0", 16000, 0.49, 0.49, "paper");
     let md = repro::resolution::repro(&study(&dir, &["n1", "n0"]), &root(), &opts).unwrap();
     assert!(
-        md.contains("-0.0200 (N = 1000), +0.0000 (N = 16000): is zero at some N"),
+        md.contains("-0.0200 (N = 1000), 0 (N = 16000): is zero at some N"),
         "{md}"
     );
     // Zero at one N does not hide a change of sign at another.
@@ -168,7 +168,7 @@ fn a_member_with_several_realisations_enters_as_its_mean_and_paired_scatter() {
         "{md}"
     );
     assert!(
-        md.contains("- gap depth Σ/Σ₀ at R_p: -0.0300 ± 0.0000 (N = 1000, reversed), -0.0100 (N = 2000): keeps its sign"),
+        md.contains("- gap depth Σ/Σ₀ at R_p: -0.0300 ± 0 (N = 1000, reversed), -0.0100 (N = 2000): keeps its sign"),
         "{md}"
     );
     // Wake: B − NK paired −0.2, +0.1, +0.1: mean 0 up to round-off, within the scatter at

@@ -16,7 +16,7 @@ pub mod calibration;
 mod plots;
 
 use crate::config::{ConfigError, Meta};
-use crate::ensemble::{cell_to_error, paired_values};
+use crate::ensemble::{cell_to_error, paired_values, to_error};
 use crate::runner::RunOptions;
 use crate::validate::{Checker, Validate};
 use anyhow::Context;
@@ -341,13 +341,29 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
             // f64::signum gives +1 for 0: a difference of exactly 0 (gap widths are whole
             // radial bins) is neither sign.
             signs.push(if d.mean == 0.0 { 0.0 } else { d.mean.signum() });
+            // To the error's precision, as the table's cells; without an error to three
+            // significant digits (a difference of two four-digit cells has no more).
+            let signed = |x: String| {
+                if x.starts_with('-') || x == "0" {
+                    x
+                } else {
+                    format!("+{x}")
+                }
+            };
             if d.n == 1 {
-                line.push_str(&format!(" {:+.4} (N = {}),", d.mean, m.particles));
-            } else {
                 line.push_str(&format!(
-                    " {:+.4} ± {:.4} (N = {}, {}),",
-                    d.mean,
-                    d.standard_error,
+                    " {} (N = {}),",
+                    signed(crate::report::significant_plain(d.mean, 3)),
+                    m.particles
+                ));
+            } else {
+                // Realisations whose differences are all equal have no error to round to.
+                let (mean, error) = to_error(d.mean, d.standard_error).unwrap_or_else(|| {
+                    (crate::report::significant_plain(d.mean, 3), "0".to_owned())
+                });
+                line.push_str(&format!(
+                    " {} ± {error} (N = {}, {}),",
+                    signed(mean),
                     m.particles,
                     Verdict::of(&d).phrase()
                 ));
