@@ -220,19 +220,12 @@ pub fn read(path: &Path) -> anyhow::Result<ParticleSnapshot> {
 
 /// Reads the positions (x, y) and masses (m) of a 2D snapshot written by
 /// [`ParticleSnapshot::write`] (or any Parquet file with the columns [`read`] needs).
-pub fn read_positions_and_masses(
-    path: &Path,
-) -> anyhow::Result<(Vec<sph_core::Vector<2>>, Vec<f64>)> {
+pub fn read_positions_and_masses(path: &Path) -> anyhow::Result<(Vec<Vector<2>>, Vec<f64>)> {
     let snap = read(path)?;
     if snap.dimensions != 2 {
         anyhow::bail!("{}: a 3D snapshot; this reads 2D ones", path.display());
     }
-    let position = snap.position[0]
-        .iter()
-        .zip(&snap.position[1])
-        .map(|(&x, &y)| sph_core::Vector::<2>::new(x, y))
-        .collect();
-    Ok((position, snap.mass))
+    Ok((snap.positions::<2>(), snap.mass))
 }
 
 /// Per-dimension columns as one vector per particle.

@@ -343,13 +343,6 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
             signs.push(if d.mean == 0.0 { 0.0 } else { d.mean.signum() });
             // To the error's precision, as the table's cells; without an error to three
             // significant digits (a difference of two four-digit cells has no more).
-            let signed = |x: String| {
-                if x.starts_with('-') || x == "0" {
-                    x
-                } else {
-                    format!("+{x}")
-                }
-            };
             if d.n == 1 {
                 line.push_str(&format!(
                     " {} (N = {}),",
@@ -488,5 +481,14 @@ impl Rows {
             Column::new("standard_error".into(), self.standard_error),
             Column::new("realisations".into(), self.realisations),
         ])?)
+    }
+}
+
+/// A difference with its sign written: "+0.04", "-0.02", and "0" for none.
+fn signed(x: String) -> String {
+    if x.starts_with('-') || x == "0" {
+        x
+    } else {
+        format!("+{x}")
     }
 }
