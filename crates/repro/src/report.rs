@@ -39,6 +39,48 @@ pub fn write_frame(frame: &mut DataFrame, dir: &Path, stem: &str) -> anyhow::Res
     Ok(())
 }
 
+/// Writes `frame` to the Parquet file `path` with `metadata` as its key-value metadata,
+/// through a temporary file, so that a file on disk is always whole.
+pub fn write_parquet_with_metadata(
+    path: &Path,
+    frame: &mut DataFrame,
+    metadata: Vec<(String, String)>,
+) -> anyhow::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
+    }
+    let tmp = path.with_extension("tmp");
+    let file = std::fs::File::create(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
+    ParquetWriter::new(file)
+        .with_key_value_metadata(Some(KeyValueMetadata::from_static(metadata)))
+        .finish(frame)
+        .map_err(|e| anyhow::anyhow!("writing {}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+    Ok(())
+}
+
+/// The frame of the Parquet file `path` and its key-value metadata (keys without a value
+/// left out); a file that is not Parquet is an error naming it as "not a Parquet {what}".
+pub fn read_parquet_with_metadata(
+    path: &Path,
+    what: &str,
+) -> anyhow::Result<(DataFrame, Vec<(String, String)>)> {
+    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut reader = ParquetReader::new(file);
+    let metadata: Vec<(String, String)> = reader
+        .get_metadata()
+        .ok()
+        .and_then(|m| m.key_value_metadata().clone())
+        .unwrap_or_default()
+        .into_iter()
+        .filter_map(|kv| kv.value.map(|v| (kv.key, v)))
+        .collect();
+    let frame = reader
+        .finish()
+        .map_err(|e| anyhow::anyhow!("{}: not a Parquet {what}: {e}", path.display()))?;
+    Ok((frame, metadata))
+}
+
 /// `x` to `digits` significant digits in plain or scientific notation, whichever is shorter
 /// to read (|x| in [1e-3, 1e4) plain).
 pub fn significant_plain(x: f64, digits: usize) -> String {

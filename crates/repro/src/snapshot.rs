@@ -7,7 +7,6 @@
 //! `hfact`) and stated in README: lengths in au, masses in M_sun, G = 1, so velocities are in
 //! units of 29.78 km/s and the time unit is 1 yr / 2π. Snapshots are not committed.
 
-use anyhow::Context;
 use polars::prelude::*;
 use sph_core::{Simulation, Vector, units};
 use std::path::Path;
@@ -95,25 +94,15 @@ impl ParticleSnapshot {
     /// disk is always whole), with the units and the time in its metadata.
     pub fn write(&self, path: &Path) -> anyhow::Result<()> {
         let mut frame = self.frame()?;
-        let metadata = KeyValueMetadata::from_static(vec![
+        let metadata = vec![
             ("units".into(), UNITS.into()),
             ("time_years".into(), format!("{}", self.time_years)),
             ("dimensions".into(), self.dimensions.to_string()),
             ("kernel".into(), self.kernel.clone()),
             ("hfact".into(), format!("{}", self.hfact)),
             ("writer".into(), "sph-av".into()),
-        ]);
-        if let Some(dir) = path.parent() {
-            std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-        }
-        let tmp = path.with_extension("tmp");
-        let file =
-            std::fs::File::create(&tmp).with_context(|| format!("writing {}", tmp.display()))?;
-        ParquetWriter::new(file)
-            .with_key_value_metadata(Some(metadata))
-            .finish(&mut frame)
-            .map_err(|e| anyhow::anyhow!("writing {}: {e}", tmp.display()))?;
-        std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))?;
+        ];
+        crate::report::write_parquet_with_metadata(path, &mut frame, metadata)?;
         Ok(())
     }
 }
@@ -124,19 +113,7 @@ impl ParticleSnapshot {
 /// and `av_multiplier` are empty where the file has no such column). Every value read must
 /// be finite; a missing column or value is a one-line error naming the file and the column.
 pub fn read(path: &Path) -> anyhow::Result<ParticleSnapshot> {
-    let file = std::fs::File::open(path).with_context(|| format!("reading {}", path.display()))?;
-    let mut reader = ParquetReader::new(file);
-    let metadata: Vec<(String, String)> = reader
-        .get_metadata()
-        .ok()
-        .and_then(|m| m.key_value_metadata().clone())
-        .unwrap_or_default()
-        .into_iter()
-        .filter_map(|kv| kv.value.map(|v| (kv.key, v)))
-        .collect();
-    let frame = reader
-        .finish()
-        .map_err(|e| anyhow::anyhow!("{}: not a Parquet snapshot: {e}", path.display()))?;
+    let (frame, metadata) = crate::report::read_parquet_with_metadata(path, "snapshot")?;
     let column = |name: &str| -> anyhow::Result<Vec<f64>> {
         let c = frame
             .column(name)

@@ -354,8 +354,8 @@ fn planet_disc_realisations_checkpoint_resume_and_pair() {
 
 /// A finished realisation whose particles are gone comes back from its record, bit for bit,
 /// whichever build made it; a record of other parameters or other engine arithmetic is
-/// refused, and the first realisation of a case, whose Σ map needs particles, cannot come
-/// from one.
+/// refused, and the first realisation of a case, whose Σ map is drawn, comes from one only
+/// with the map file beside it.
 #[test]
 fn a_planet_disc_realisation_comes_back_from_its_record() {
     let dir = scratch("planet-records");
@@ -416,16 +416,35 @@ fn a_planet_disc_realisation_comes_back_from_its_record() {
         .into_no_null_iter()
         .collect();
     assert_eq!(gap[1].to_bits(), ran[0].numbers.gap_depth.to_bits());
-    // The first realisation of a case needs its particles for the Σ map.
-    let err = run(
+    // Alone, B #3 is the first realisation of its case, and its Σ map comes from the map
+    // file beside its record, value for value.
+    let (_, alone) = run(
         &file,
         "alone",
         &["B #3"],
         false,
         std::slice::from_ref(&part),
     )
+    .unwrap();
+    assert!(alone[0].final_position.is_empty());
+    assert_eq!(alone[0].sigma_map, ran[0].sigma_map);
+    assert!(
+        ran[0]
+            .sigma_map
+            .as_ref()
+            .is_some_and(|g| g.value.iter().any(|&v| v > 0.0))
+    );
+    // Without its map file (a record written before maps were kept) it cannot be drawn.
+    std::fs::remove_file(repro::planet_disc::record::map_path(&record)).unwrap();
+    let err = run(
+        &file,
+        "alone_without_map",
+        &["B #3"],
+        false,
+        std::slice::from_ref(&part),
+    )
     .unwrap_err();
-    assert!(format!("{err:#}").contains("keeps no particles"), "{err:#}");
+    assert!(format!("{err:#}").contains("has no Σ map"), "{err:#}");
     // A record of other parameters is refused, naming the file.
     let warmer = tiny_planet_file(&dir, "warmer.toml", "20.0");
     let other = dir.join("other");

@@ -161,14 +161,39 @@ fn planet_disc_cases_run_apart_and_merged_equal_one_run() {
     repro::planet_disc::repro(&file, &root(), &opts(&dir.join("single"), Some(&both), &[]))
         .unwrap();
     assert!(md.contains("| NK |"), "{md}");
-    assert_same_but_wall(&dir.join("merged/fig5.csv"), &dir.join("single/fig5.csv"));
-    for f in ["fig5.png", "profiles.svg"] {
-        assert_eq!(
-            std::fs::read(dir.join("merged").join(f)).unwrap(),
-            std::fs::read(dir.join("single").join(f)).unwrap(),
-            "{f}"
+    // The parts' records alone, their checkpoints and snapshots gone (as on a machine that
+    // did not keep them), make the same folder: the maps come from the records' map files.
+    let records_only: Vec<PathBuf> = ["p0", "p1"]
+        .iter()
+        .map(|p| {
+            let kept = dir.join(format!("{p}_records"));
+            std::fs::create_dir_all(&kept).unwrap();
+            std::fs::copy(dir.join(p).join("run.toml"), kept.join("run.toml")).unwrap();
+            repro::merge::copy_tree(&dir.join(p).join("records"), &kept.join("records")).unwrap();
+            kept
+        })
+        .collect();
+    repro::planet_disc::repro(
+        &file,
+        &root(),
+        &opts(&dir.join("from_records"), Some(&both), &records_only),
+    )
+    .unwrap();
+    for merged in ["merged", "from_records"] {
+        assert_same_but_wall(
+            &dir.join(merged).join("fig5.csv"),
+            &dir.join("single/fig5.csv"),
         );
+        // (fig5.md differs in its cost columns only: wall time, updates per second, resumes.)
+        for f in ["fig5.png", "fig5.svg", "profiles.svg"] {
+            assert_eq!(
+                std::fs::read(dir.join(merged).join(f)).unwrap(),
+                std::fs::read(dir.join("single").join(f)).unwrap(),
+                "{merged}/{f}"
+            );
+        }
     }
+    assert!(!dir.join("from_records/checkpoints/B.ckpt").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

@@ -228,6 +228,19 @@ impl PlanetExperiment {
         e
     }
 
+    /// The Σ map's grid, `output.map_cells` squared over [−e, e]² au with e =
+    /// `output.map_extent`, without values.
+    pub fn map_grid(&self) -> diagnostics::map::Grid {
+        let (e, cells) = (self.output.map_extent, self.output.map_cells);
+        diagnostics::map::Grid {
+            x: [-e, e],
+            y: [-e, e],
+            nx: cells,
+            ny: cells,
+            value: Vec::new(),
+        }
+    }
+
     /// Planet mass (M_sun) and Hill radius (au).
     pub fn planet_mass_and_hill_radius(&self) -> (f64, f64) {
         let m = self.planet.mass_jupiter * units::MJUP_MSUN;

@@ -6,8 +6,8 @@
 //! and can be resumed bit-identically (`--resume`); Ctrl-C stops at the next block with a
 //! checkpoint written. Particle snapshots go to Parquet (not committed). At the end: Σ maps,
 //! Σ(R) profiles and the numbers of the gap, the wakes, the AV multiplier and accretion.
-//! Each finished case also leaves its [`record`], the result without the particles, from
-//! which a later run takes the case when its checkpoint is gone.
+//! Each finished case also leaves its [`record`], the result without the particles but with
+//! its Σ map, from which a later run takes the case when its checkpoint is gone.
 //!
 //! By idea: [`file`](mod@file) the experiment file, [`run`] one case's evolution, [`numbers`](mod@numbers) what is
 //! measured at its end, `maps` the drawings, [`tables`] the markdown; this module runs a
@@ -15,7 +15,7 @@
 
 use crate::runner::{self, Progress, RunOptions};
 use anyhow::Context;
-use diagnostics::map::{Grid, surface_density_grid};
+use diagnostics::map::Grid;
 use polars::prelude::*;
 use sph_core::Vector;
 use std::path::Path;
@@ -129,8 +129,6 @@ pub fn repro(
         return Err(StoppedAt(stopped.join("\n")).into());
     }
     let results = results.into_iter().collect::<anyhow::Result<Vec<_>>>()?;
-    let e = exp.output.map_extent;
-    let cells = exp.output.map_cells;
     // Maps and profiles of the first realisation run of each case.
     let first: Vec<PlanetCaseResult> = results
         .iter()
@@ -141,39 +139,27 @@ pub fn repro(
         })
         .cloned()
         .collect();
-    if let Some(r) = first.iter().find(|r| r.final_position.is_empty()) {
-        anyhow::bail!(
-            "{}: `{}` comes from its record ({}), which keeps no particles, and its Σ map needs \
-             them: the first realisation of each case must run here, resume from its \
-             checkpoint, or come with its checkpoint from a --merge part",
-            file.display(),
-            r.label,
-            record::path(&out, &r.label).display()
-        );
-    }
-    let maps: Vec<(String, Grid, Vector<2>)> = first
-        .iter()
-        .map(|r| {
-            let grid = surface_density_grid(
-                exp.numerics.kernel,
-                &r.final_position,
-                &r.final_mass,
-                &r.final_smoothing_length,
-                Grid {
-                    x: [-e, e],
-                    y: [-e, e],
-                    nx: cells,
-                    ny: cells,
-                    value: Vec::new(),
-                },
+    let mut maps: Vec<(String, Grid, Vector<2>)> = Vec::new();
+    for r in &first {
+        let Some(grid) = r.sigma_map.clone() else {
+            let record = record::path(&out, &r.label);
+            anyhow::bail!(
+                "{}: `{}` comes from its record ({}), which has no Σ map beside it ({}: a \
+                 record written before maps were kept): the first realisation of each case \
+                 must run here, resume from its checkpoint, or come with its checkpoint or \
+                 map from a --merge part",
+                file.display(),
+                r.label,
+                record.display(),
+                record::map_path(&record).display()
             );
-            (
-                format!("{}, t = {} yr", r.label, exp.physics.duration_years),
-                grid,
-                r.planet_position,
-            )
-        })
-        .collect();
+        };
+        maps.push((
+            format!("{}, t = {} yr", r.label, exp.physics.duration_years),
+            grid,
+            r.planet_position,
+        ));
+    }
     let peak = maps
         .iter()
         .flat_map(|m| m.1.value.iter())

@@ -4,6 +4,7 @@
 use super::numbers::{dissipation_at_end, numbers};
 use super::{PlanetCase, PlanetExperiment, PlanetNumbers, record};
 use crate::runner::{self};
+use diagnostics::map::{Grid, surface_density_grid};
 use diagnostics::profile::{Profile, surface_density};
 use serde::{Deserialize, Serialize};
 use sph_core::checkpoint::{CheckpointKey, engine_digest};
@@ -33,6 +34,11 @@ pub struct PlanetCaseResult {
     pub final_mass: Vec<f64>,
     #[serde(skip)]
     pub final_multiplier: Vec<f64>,
+    /// Σ at the end on the experiment's map grid (`PlanetExperiment::map_grid`), from the
+    /// particles; kept beside the record, not in it, and `None` in a result read back from
+    /// a record that has no map.
+    #[serde(skip)]
+    pub sigma_map: Option<Grid>,
     #[serde(with = "record::xy")]
     pub planet_position: Vector<2>,
     /// Gap, wakes and AV multiplier at the end ([`numbers`]).
@@ -220,7 +226,7 @@ pub fn run_realisation(
     let record_path = record::path(out, &case.label);
     if resume && !ckpt.exists() && record_path.exists() {
         bar.finish();
-        return record::read(&record_path, &key);
+        return record::read(&record_path, &key, &exp.map_grid());
     }
     let (pos, vel, mass) = crate::ic::power_law_disc(&exp.disc, seed);
     let profile_start = profile_of(&pos, &mass);
@@ -304,6 +310,13 @@ pub fn run_realisation(
         final_smoothing_length: p.smoothing_length.clone(),
         final_mass: p.mass.clone(),
         final_multiplier: p.av_multiplier.clone(),
+        sigma_map: Some(surface_density_grid(
+            exp.numerics.kernel,
+            &p.position,
+            &p.mass,
+            &p.smoothing_length,
+            exp.map_grid(),
+        )),
         planet_position,
         accreted_star: acc[0].mass,
         accreted_planet: acc[1].mass,
