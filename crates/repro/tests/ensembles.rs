@@ -434,17 +434,23 @@ fn a_planet_disc_realisation_comes_back_from_its_record() {
             .as_ref()
             .is_some_and(|g| g.value.iter().any(|&v| v > 0.0))
     );
-    // Without its map file (a record written before maps were kept) it cannot be drawn.
+    // Without its map file (a record written before maps were kept) it cannot be drawn,
+    // and the run says so before it runs any other case (NK #1 here), not after.
     std::fs::remove_file(repro::planet_disc::record::map_path(&record)).unwrap();
     let err = run(
         &file,
         "alone_without_map",
-        &["B #3"],
+        &["B #3", "NK #1"],
         false,
         std::slice::from_ref(&part),
     )
     .unwrap_err();
     assert!(format!("{err:#}").contains("has no Σ map"), "{err:#}");
+    assert!(
+        !dir.join("alone_without_map/checkpoints/NK_.1.ckpt")
+            .exists(),
+        "NK #1 ran before the missing map was reported"
+    );
     // A record of other parameters is refused, naming the file.
     let warmer = tiny_planet_file(&dir, "warmer.toml", "20.0");
     let other = dir.join("other");

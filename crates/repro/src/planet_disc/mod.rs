@@ -80,6 +80,20 @@ pub fn repro(
         }
     }
     let resume = opts.resume || !opts.merge_from.is_empty();
+    // A first realisation that would come from a record without its map fails at the end,
+    // when the maps are drawn, after every other case has run: refuse it before.
+    for case in &exp.cases {
+        let first = selected
+            .iter()
+            .filter(|(c, _)| c.label == case.label)
+            .map(|&(_, k)| k)
+            .min();
+        let Some(k) = first else { continue };
+        if resume && record_without_map(&exp, case, k, seed, &out)? {
+            let label = crate::config::realisation_label(&case.label, k, n);
+            return Err(no_map(file, &out, &label));
+        }
+    }
     let progress = Progress::new(opts.progress);
     let start = std::time::Instant::now();
     let years = exp.physics.duration_years.round() as u64;
@@ -142,17 +156,7 @@ pub fn repro(
     let mut maps: Vec<(String, Grid, Vector<2>)> = Vec::new();
     for r in &first {
         let Some(grid) = r.sigma_map.clone() else {
-            let record = record::path(&out, &r.label);
-            anyhow::bail!(
-                "{}: `{}` comes from its record ({}), which has no Σ map beside it ({}: a \
-                 record written before maps were kept): the first realisation of each case \
-                 must run here, resume from its checkpoint, or come with its checkpoint or \
-                 map from a --merge part",
-                file.display(),
-                r.label,
-                record.display(),
-                record::map_path(&record).display()
-            );
+            return Err(no_map(file, &out, &r.label));
         };
         maps.push((
             format!("{}, t = {} yr", r.label, exp.physics.duration_years),
@@ -300,4 +304,18 @@ pub fn repro(
     };
     std::fs::write(out.join("run.toml"), toml::to_string(&record)?)?;
     Ok((md, results))
+}
+
+/// Why realisation `label`, taken from its record under `out`, cannot be drawn: the record
+/// has no Σ map beside it.
+fn no_map(file: &Path, out: &Path, label: &str) -> anyhow::Error {
+    let kept = record::path(out, label);
+    anyhow::anyhow!(
+        "{}: `{label}` comes from its record ({}), which has no Σ map beside it ({}: a record \
+         written before maps were kept): the first realisation of each case must run here, \
+         resume from its checkpoint, or come with its checkpoint or map from a --merge part",
+        file.display(),
+        kept.display(),
+        record::map_path(&kept).display()
+    )
 }

@@ -187,6 +187,26 @@ pub fn resume_realisation(
     )?)
 }
 
+/// Whether realisation `realisation` of `file_case`, resumed under `out`, would be taken
+/// from a record that has no Σ map beside it: it has no checkpoint there and a record
+/// written under its key (a record of another key is the error running it would give).
+pub(super) fn record_without_map(
+    exp: &PlanetExperiment,
+    file_case: &PlanetCase,
+    realisation: usize,
+    seed: u64,
+    out: &Path,
+) -> anyhow::Result<bool> {
+    let run = Realisation::of(exp, file_case, realisation, seed, out)?;
+    let kept = record::path(out, &run.case.label);
+    if run.checkpoint.exists() || !kept.exists() {
+        return Ok(false);
+    }
+    Ok(record::read(&kept, &run.key(), &exp.map_grid())?
+        .sigma_map
+        .is_none())
+}
+
 /// Runs (or resumes) realisation `realisation` (0-based) of a case: its disc is drawn from
 /// [`crate::rng::realisation_seed`]`(seed, realisation)`, and with several realisations its
 /// label, checkpoint and snapshots are `LABEL #k`'s. Realisation 0 of a one-realisation run is
