@@ -533,13 +533,7 @@ where
         )?
         .label("retrograde (cc < −0.5)")
         .legend(|(x, y)| Circle::new((x, y), 4, BLACK.stroke_width(1)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    crate::plots::legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
     Ok(())
 }
 

@@ -554,13 +554,7 @@ where
         )))?
         .label("break threshold")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(1)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .position(SeriesLabelPosition::UpperLeft)
-        .draw()?;
+    crate::plots::legend(&mut chart, SeriesLabelPosition::UpperLeft, 13)?;
     area.present()?;
     Ok(())
 }

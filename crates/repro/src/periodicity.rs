@@ -548,13 +548,7 @@ where
             PathElement::new(vec![(x, y), (end, y)], BLACK.stroke_width(2))
         });
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    crate::plots::legend(&mut chart, SeriesLabelPosition::UpperRight, 14)?;
     area.present()?;
     Ok(())
 }
@@ -614,13 +608,7 @@ where
         )))?
         .label("paper: 1/3")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK.stroke_width(2)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    crate::plots::legend(&mut chart, SeriesLabelPosition::UpperRight, 14)?;
     area.present()?;
     Ok(())
 }

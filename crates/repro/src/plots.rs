@@ -35,6 +35,26 @@ pub const PALETTE: [RGBColor; 10] = [
 
 pub type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
+/// The series' legend as every figure draws it: on white at 85 %, framed in black, in the
+/// sans-serif font at `font_size`, at `position`.
+pub fn legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    position: SeriesLabelPosition,
+    font_size: u32,
+) -> DrawResult
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .label_font(("sans-serif", font_size))
+        .position(position)
+        .draw()?;
+    Ok(())
+}
+
 /// Draws a figure twice, as `<stem>.png` and `<stem>.svg`, with the same drawing code
 /// (one closure per backend type).
 pub fn png_and_svg(

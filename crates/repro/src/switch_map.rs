@@ -175,13 +175,7 @@ where
         )))?
         .label("convergence zone")
         .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLUE.stroke_width(1)));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    crate::plots::legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
     // Rotation sense: anticlockwise about the star at the origin.
     let (cx, cy) = (
         fig.x[0] + 0.06 * (fig.x[1] - fig.x[0]),

@@ -85,13 +85,7 @@ where
         )?
         .label("B > 0.6")
         .legend(|(x, y)| Circle::new((x, y), 3, RED.filled()));
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 13))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    crate::plots::legend(&mut chart, SeriesLabelPosition::UpperRight, 13)?;
     Ok(())
 }
 

@@ -198,13 +198,7 @@ where
         vec![(a, 0.0), (a, y_max)],
         BLACK.mix(0.4).stroke_width(1),
     )))?;
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .draw()?;
+    crate::plots::legend(&mut chart, SeriesLabelPosition::UpperRight, 14)?;
     area.present()?;
     Ok(())
 }

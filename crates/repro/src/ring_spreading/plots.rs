@@ -134,13 +134,7 @@ where
             PathElement::new(vec![(x, y), (end, y)], color.stroke_width(2))
         });
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .label_font(("sans-serif", 14))
-        .position(what.legend.clone())
-        .draw()?;
+    crate::plots::legend(&mut chart, what.legend.clone(), 14)?;
     area.present()?;
     Ok(())
 }
