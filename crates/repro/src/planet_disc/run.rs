@@ -199,12 +199,12 @@ pub(super) fn record_without_map(
 ) -> anyhow::Result<bool> {
     let run = Realisation::of(exp, file_case, realisation, seed, out)?;
     let kept = record::path(out, &run.case.label);
-    if run.checkpoint.exists() || !kept.exists() {
+    if run.checkpoint.exists() || !kept.exists() || record::map_path(&kept).exists() {
         return Ok(false);
     }
-    Ok(record::read(&kept, &run.key(), &exp.map_grid())?
-        .sigma_map
-        .is_none())
+    // Read for its key alone (it has no map to read): the error running it would give.
+    record::read(&kept, &run.key(), &exp.map_grid())?;
+    Ok(true)
 }
 
 /// Runs (or resumes) realisation `realisation` (0-based) of a case: its disc is drawn from
