@@ -299,6 +299,7 @@ fn disc_3d_run(disc: &Disc3d, o: Options) -> anyhow::Result<Timing> {
             sound_speed: c10,
             reference_radius: 10.0,
             power: disc.sound_speed_power,
+            radius: sph_core::eos::Radius::Cylindrical,
         },
         alpha: 1.0,
         beta: 2.0,

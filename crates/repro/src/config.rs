@@ -305,6 +305,8 @@ impl Numerics {
             h_tolerance: self.h_tolerance,
             // The paper's discs live in open space.
             periodic_box: None,
+            // The paper's Π_ij (Phantom's signal-speed form is chosen by the cross-code kind).
+            viscosity_terms: sph_core::forces::ViscosityTerms::MonaghanGingold,
             // Memory order only: changes no physics, only the order of round-off.
             spatial_reorder: true,
         }

@@ -25,7 +25,7 @@
 //! record gives one [`DumpError`] naming the file and what is wrong, never a panic.
 
 use nalgebra::SVector;
-use sph_core::eos::SoundSpeed;
+use sph_core::eos::{Radius, SoundSpeed};
 use sph_core::units;
 use std::fmt;
 use std::io::{Read, Seek, SeekFrom};
@@ -197,14 +197,17 @@ pub struct DumpParticles {
     pub alpha: Option<Vec<f64>>,
     /// Particles with h ≤ 0 (accreted or killed), left out of the arrays above.
     pub inactive: usize,
+    /// Phantom's particle identity (`iorig`, from 1) of each particle above and of each
+    /// inactive one, in file order: the position in the file where the dump has no `iorig`
+    /// array.
+    pub iorig: Vec<i64>,
+    pub inactive_iorig: Vec<i64>,
     pub hfact: f64,
     pub sinks: Vec<Sink>,
     /// The isothermal sound speed of the dump's equation of state, in our units: `ieos` =
     /// 1, c² = polyk; `ieos` = 3 (locally isothermal), c² = polyk r^(−2 qfacdisc), with
-    /// polyk = 2/3 `RK2` (the header keeps 3/2 polyk). Phantom's r there is the spherical
-    /// radius; [`SoundSpeed::PowerLaw`] takes the cylindrical one, which differs by
-    /// q (z/R)² ≈ 6e-4 in c² one scale height above a disc with H/R = 0.05. `None` for
-    /// any other equation of state.
+    /// polyk = 2/3 `RK2` (the header keeps 3/2 polyk), r the spherical radius as in
+    /// Phantom's `eos.f90` ([`Radius::Spherical`]). `None` for any other equation of state.
     pub sound_speed: Option<SoundSpeed>,
     /// Phantom's `iexternalforce` (0: none, 1: a central point mass).
     pub external_force: i64,
@@ -512,6 +515,15 @@ impl PhantomDump {
             return Err(self.error(format!("particle {} has a non-finite h", k + 1)));
         }
         let mass = self.particle_masses(&active)?;
+        let identity: Vec<i64> = match gas.column("iorig") {
+            Some(Column::Int(v)) => v.clone(),
+            Some(Column::Real(v)) => v.iter().map(|&x| x as i64).collect(),
+            None => (1..=gas.len as i64).collect(),
+        };
+        let inactive_iorig = (0..gas.len)
+            .filter(|&i| h[i] <= 0.0)
+            .map(|i| identity[i])
+            .collect();
         let hfact = self.header_real("hfact")?;
         if hfact <= 0.0 {
             return Err(self.error(format!("the header's `hfact` is {hfact}, not positive")));
@@ -530,6 +542,7 @@ impl PhantomDump {
                 sound_speed: k.sqrt() * velocity_factor,
                 reference_radius: length,
                 power: self.header_real("qfacdisc")?,
+                radius: Radius::Spherical,
             }),
             _ => None,
         };
@@ -542,6 +555,8 @@ impl PhantomDump {
             mass: mass.into_iter().map(|m| m * mass_factor).collect(),
             alpha: gas.real("alpha").map(|a| pick(&a, 1.0)),
             inactive: gas.len - active.len(),
+            iorig: active.iter().map(|&i| identity[i]).collect(),
+            inactive_iorig,
             hfact,
             sinks: self.sink_particles(length, mass_factor, velocity_factor)?,
             sound_speed,

@@ -18,8 +18,8 @@ fn the_ring_at_ci_scale() {
         threads: Some(2),
         ..RunOptions::default()
     };
-    let (md, results) = repro::cross_code::repro(&file, &root(), &opts).unwrap();
-    assert_eq!(results.len(), 3);
+    let (md, results, terms) = repro::cross_code::repro(&file, &root(), &opts).unwrap();
+    assert_eq!(results.len(), 6);
     for r in &results {
         // Ours ends at 1 % of the compared dump's time (one orbit at 10 au).
         assert!(
@@ -39,15 +39,50 @@ fn the_ring_at_ci_scale() {
         assert_eq!(r.ours.accreted, 0, "{}", r.label);
         assert_eq!(r.ours.particles, 20_000);
     }
-    // Phantom's two runs lost particles to its star; their numbers sit beside ours.
+    // Phantom's two runs with AV lost particles to its star; their numbers sit beside ours.
     assert!(
         md.contains("| disc_viscosity = T, α = 1, β = 2 | Phantom | 198.7 | 32 |"),
         "{md}"
     );
+    // Each case ran again with its step criteria halved, and Phantom's halved runs are read.
+    for r in &results[..5] {
+        assert!(
+            r.ours_halved.is_some() && r.theirs_halved.is_some(),
+            "{}",
+            r.label
+        );
+    }
+    assert!(
+        md.contains("## The accelerations on the initial state"),
+        "{md}"
+    );
+    // The accelerations on Phantom's initial state (independent of the scale: the initial
+    // state is the same). In Phantom's terms ours are Phantom's on every particle, within
+    // what the two codes' h solves allow ((D + 1) tolh); without AV too. The paper's Π_ij is
+    // another equation: it differs by far more.
+    assert_eq!(terms.len(), 9);
+    for t in &terms {
+        assert_eq!(t.particles, 20_000);
+        assert!((t.tolerance - 4e-4).abs() < 1e-15);
+        let phantoms = t.case.contains("Phantom's terms") || t.case.starts_with("no AV");
+        match (phantoms, t.term) {
+            (true, "pressure + AV") => assert!(t.worst < t.tolerance, "{t:?}"),
+            // The AV alone is the difference of two whole accelerations and carries their
+            // errors: it is measured against the whole (it nearly vanishes on a few
+            // particles, where its own relative difference is large).
+            (true, _) => assert!(
+                t.p99 < t.tolerance && t.worst_of_total < t.tolerance,
+                "{t:?}"
+            ),
+            (false, _) => assert!(t.median > 1e-2, "{t:?}"),
+        }
+    }
     for f in [
         "cross_code_ring.md",
         "cross_code_ring.csv",
         "profiles.csv",
+        "comparison.csv",
+        "terms.csv",
         "sigma.png",
         "sigma.svg",
         "run.toml",
@@ -65,6 +100,12 @@ fn the_ring_at_ci_scale() {
             r.ours.sigma_max,
             r.ours.prograde_percent,
             r.ours.retrograde_percent
+        ));
+    }
+    for t in &terms {
+        snap.push_str(&format!(
+            "{} / {}: median {:.2e}, 99 % {:.2e}, largest {:.2e} at {}\n",
+            t.case, t.term, t.median, t.p99, t.worst, t.worst_iorig
         ));
     }
     insta::assert_snapshot!("cross_code_ring_ci", snap);
@@ -104,7 +145,7 @@ fn check_refuses_dumps_that_cannot_serve() {
     );
     // The compared dump must be later than the initial one.
     let err = try_with(
-        "compare = \"fixtures/phantom/ring_discform_t1orbit\"",
+        "compare = \"fixtures/phantom/const_av/ring_noav_t1orbit\"",
         "compare = \"fixtures/phantom/ring_t0\"".into(),
     );
     assert!(
@@ -112,4 +153,22 @@ fn check_refuses_dumps_that_cannot_serve() {
         "{err}"
     );
     assert!(!err.contains('\n'), "{err}");
+    // A step dump must follow the initial state by one short step: an orbit later is not one.
+    let err = try_with(
+        "step = \"fixtures/phantom/const_av/ring_noav_step\"",
+        "step = \"fixtures/phantom/const_av/ring_noav_t1orbit\"".into(),
+    );
+    assert!(
+        err.contains("case[0].step") && err.contains("one short step"),
+        "{err}"
+    );
+    // Phantom's halved run must end when the compared run does.
+    let err = try_with(
+        "compare_halved = \"fixtures/phantom/const_av/ring_noav_halved_t1orbit\"",
+        "compare_halved = \"fixtures/phantom/const_av/ring_noav_step\"".into(),
+    );
+    assert!(
+        err.contains("case[0].compare_halved") && err.contains("time of `compare`"),
+        "{err}"
+    );
 }

@@ -235,3 +235,47 @@ fn other_files_are_not_dumps() {
         "empty: not a Phantom dump: 0 bytes, too short for the capture pattern"
     );
 }
+
+#[test]
+fn phantoms_default_build_keeps_an_alpha_where_its_input_asks_for_none() {
+    // noav.in sets α = α_max = 0, but the default build (Cullen & Dehnen's switch compiled
+    // in) starts each α_i from the dump's, 1 in ring_t0, and lets it decay on the switch's
+    // time scale: after one orbit α_i is still 0.33-0.85, 0.45 on average. That run is not
+    // one without AV.
+    let noav = PhantomDump::read(&fixture("ring_noav_t1orbit"))
+        .unwrap()
+        .particles(true)
+        .unwrap();
+    let alpha = noav.alpha.expect("the default build writes alpha");
+    let mean = alpha.iter().sum::<f64>() / alpha.len() as f64;
+    assert!((0.4..0.5).contains(&mean), "{mean}");
+    assert!(alpha.iter().all(|&a| a > 0.3), "every α_i above 0.3");
+    // The constant-α build (CONST_AV) writes no alpha array: its α is the input's.
+    for name in [
+        "const_av/ring_noav_step",
+        "const_av/ring_noav_t1orbit",
+        "const_av/ring_discform_t1orbit",
+    ] {
+        let p = PhantomDump::read(&fixture(name))
+            .unwrap()
+            .particles(true)
+            .unwrap();
+        assert!(p.alpha.is_none(), "{name}");
+        // Particles keep their identity and their place in the file.
+        assert_eq!(p.iorig.len() + p.inactive_iorig.len(), PARTICLES, "{name}");
+        assert!(p.iorig.windows(2).all(|w| w[0] < w[1]), "{name}");
+    }
+}
+
+#[test]
+fn accreted_particles_are_named_by_their_identity() {
+    let p = PhantomDump::read(&fixture("ring_discform_t1orbit"))
+        .unwrap()
+        .particles(true)
+        .unwrap();
+    assert_eq!(p.inactive_iorig.len(), p.inactive);
+    assert!(p.inactive_iorig.iter().all(|k| !p.iorig.contains(k)));
+    let mut all: Vec<i64> = p.iorig.iter().chain(&p.inactive_iorig).copied().collect();
+    all.sort_unstable();
+    assert_eq!(all, (1..=PARTICLES as i64).collect::<Vec<_>>());
+}

@@ -25,6 +25,7 @@ fn ring() -> (RingSetup, SoundSpeed) {
         sound_speed: 0.05 * (1.0f64 / 10.0).sqrt(),
         reference_radius: 10.0,
         power: 0.25,
+        radius: sph_core::eos::Radius::Cylindrical,
     };
     (ring, c)
 }

@@ -129,6 +129,7 @@ pub fn engine_digest<const D: usize>(
             sound_speed: 0.5,
             reference_radius: 0.5,
             power: 0.5,
+            radius: crate::eos::Radius::Cylindrical,
         },
         dt_max: 0.02,
         max_levels: 12,

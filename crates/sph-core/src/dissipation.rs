@@ -17,7 +17,7 @@ impl<const D: usize> Simulation<D> {
         let visc = Viscosity {
             alpha: cfg.alpha,
             beta: cfg.beta,
-            form: self.switch.pair_form(),
+            form: self.pair_form(),
         };
         let view = NeighbourView {
             particles: &self.particles,

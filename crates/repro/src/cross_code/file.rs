@@ -5,6 +5,7 @@ use crate::config::{ConfigError, Meta, Scale};
 use crate::phantom_dump::{DumpParticles, PhantomDump};
 use crate::validate::Checker;
 use serde::{Deserialize, Serialize};
+use sph_core::forces::ViscosityTerms;
 use sph_core::{CourantSignal, PointMassForces};
 use std::path::{Path, PathBuf};
 use switches::SwitchConfig;
@@ -40,6 +41,10 @@ pub struct CrossNumerics {
     pub point_mass_forces: PointMassForces,
     #[serde(default)]
     pub courant_signal: CourantSignal,
+    /// Run every case a second time with the Courant factor, the acceleration factor and the
+    /// orbit fraction halved: our time-step error beside the other code's.
+    #[serde(default)]
+    pub halved_steps: bool,
 }
 
 /// `[profile]`: Σ(R)'s annuli (au).
@@ -65,6 +70,19 @@ pub struct CrossCase {
     /// Which of the other code's runs this one is set beside ("—" for a case of ours alone).
     #[serde(default)]
     pub compare_label: Option<String>,
+    /// How our pair AV is written: the paper's Monaghan-Gingold Π_ij (the default) or
+    /// Phantom's signal-speed halves ([`ViscosityTerms`]).
+    #[serde(default)]
+    pub viscosity_terms: ViscosityTerms,
+    /// The other code's dump after one short step from the initial state with this case's
+    /// physics: its SPH acceleration there, (v₁ − v₀)/Δt less the star's mean pull, is set
+    /// beside ours on the initial state, particle by particle.
+    #[serde(default)]
+    pub step: Option<PathBuf>,
+    /// The other code's run of `compare` with every step criterion halved, for its
+    /// time-step error.
+    #[serde(default)]
+    pub compare_halved: Option<PathBuf>,
 }
 
 /// `[scale.ci]`: the run ends at this fraction of the compared dump's time.
@@ -206,6 +224,42 @@ impl CrossCodeExperiment {
                     case.compare.display(),
                     "a dump later than initial.phantom_dump",
                 ));
+            }
+            if let Some(halved) = &case.compare_halved {
+                let d = dump(&key("compare_halved"), halved, false)?;
+                if d.time != end.time {
+                    return Err(c.invalid(
+                        &key("compare_halved"),
+                        halved.display(),
+                        format!(
+                            "a dump at the time of `compare` ({} in our units)",
+                            end.time
+                        ),
+                    ));
+                }
+            }
+            if let Some(step) = &case.step {
+                let d = dump(&key("step"), step, true)?;
+                // The acceleration over the step is the one at its start to O(Δt/t_dyn):
+                // a step longer than 1e-5 of the compared run would blur it.
+                let dt = d.time - initial.time;
+                let longest = 1e-5 * (end.time - initial.time);
+                if !(dt > 0.0 && dt <= longest) {
+                    return Err(c.invalid(
+                        &key("step"),
+                        step.display(),
+                        format!(
+                            "a dump after one short step: its time since the initial state is {dt:.3e}, allowed (0, {longest:.3e}] (1e-5 of `compare`'s)"
+                        ),
+                    ));
+                }
+                if d.position.len() != initial.position.len() || d.iorig != initial.iorig {
+                    return Err(c.invalid(
+                        &key("step"),
+                        step.display(),
+                        "the initial state's particles, every one active, in the same order (iorig)",
+                    ));
+                }
             }
         }
         Ok(())

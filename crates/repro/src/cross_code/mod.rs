@@ -30,17 +30,19 @@ mod figure;
 pub mod file;
 pub mod run;
 pub mod tables;
+pub mod terms;
 
 use figure::profiles_on;
 pub use file::*;
 pub use run::*;
 pub use tables::*;
+pub use terms::*;
 
 pub fn repro(
     file: &Path,
     root: &Path,
     opts: &RunOptions,
-) -> anyhow::Result<(String, Vec<CrossResult>)> {
+) -> anyhow::Result<(String, Vec<CrossResult>, Vec<TermComparison>)> {
     let text =
         std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
     let mut exp = CrossCodeExperiment::parse(&text, file)?.at_scale(opts.scale);
@@ -73,13 +75,17 @@ pub fn repro(
                     &project,
                     &initial,
                     c,
-                    &progress.bar(&c.label, exp.numerics.samples as u64),
+                    &progress.bar(
+                        &c.label,
+                        exp.numerics.samples as u64 * (1 + u64::from(exp.numerics.halved_steps)),
+                    ),
                 )
             })
             .collect();
-        (results, rayon::current_num_threads())
+        let terms = term_comparisons(&exp, &project, &initial);
+        ((results, terms), rayon::current_num_threads())
     })?;
-    let results = results?;
+    let (results, terms) = (results.0?, results.1?);
     let total = total.elapsed().as_secs_f64();
     crate::report::write_frame(
         &mut summary_frame(&start_state, &results)?,
@@ -91,7 +97,21 @@ pub fn repro(
         &out,
         "profiles",
     )?;
-    let md = markdown(&exp, &start_state, &results, opts.scale);
+    crate::report::write_frame(
+        &mut comparison_frame(&start_state, &results)?,
+        &out,
+        "comparison",
+    )?;
+    if !terms.is_empty() {
+        crate::report::write_frame(&mut terms_frame(&terms)?, &out, "terms")?;
+    }
+    let mut md = markdown(&exp, &start_state, &results, opts.scale);
+    md.push('\n');
+    md.push_str(&comparison_markdown(&start_state, &results));
+    if !terms.is_empty() {
+        md.push('\n');
+        md.push_str(&terms_markdown(&terms));
+    }
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     crate::plots::register_font();
     crate::plots::png_and_svg(
@@ -117,5 +137,5 @@ pub fn repro(
         experiment_file: &text,
     }
     .write(&out)?;
-    Ok((md, results))
+    Ok((md, results, terms))
 }

@@ -1,8 +1,11 @@
 //! The frames and the markdown of a run.
 
-use super::{CrossCodeExperiment, CrossResult, RingState, growth};
+use super::{
+    CrossCodeExperiment, CrossResult, RingState, TermComparison, growth, largest_sigma_difference,
+};
 use crate::config::Scale;
 use polars::prelude::*;
+use sph_core::forces::ViscosityTerms;
 
 /// One row per case and code.
 pub fn summary_frame(start: &RingState, results: &[CrossResult]) -> PolarsResult<DataFrame> {
@@ -68,8 +71,14 @@ pub fn profile_frame(
     push("initial", "both", start);
     for r in results {
         push(&r.label, "sph-av", &r.ours);
+        if let Some(h) = &r.ours_halved {
+            push(&r.label, "sph-av, steps halved", h);
+        }
         if r.compare_label != "—" {
             push(&r.compare_label, "Phantom", &r.theirs);
+            if let Some(h) = &r.theirs_halved {
+                push(&r.compare_label, "Phantom, steps halved", h);
+            }
         }
     }
     DataFrame::new_infer_height(vec![
@@ -143,6 +152,175 @@ pub(crate) fn markdown(
         if r.compare_label != "—" {
             row(&mut s, &r.compare_label, "Phantom", &r.theirs, "");
         }
+    }
+    s
+}
+
+/// The name of a reading in the tables.
+pub fn terms_name(terms: ViscosityTerms) -> &'static str {
+    match terms {
+        ViscosityTerms::MonaghanGingold => "Monaghan-Gingold Π_ij",
+        ViscosityTerms::SignalSpeed => "Phantom's signal-speed halves",
+    }
+}
+
+/// One row per case and term of the accelerations on the initial state.
+pub fn terms_frame(terms: &[TermComparison]) -> PolarsResult<DataFrame> {
+    let col = |name: &str, f: &dyn Fn(&TermComparison) -> f64| {
+        Column::new(name.into(), terms.iter().map(f).collect::<Vec<f64>>())
+    };
+    DataFrame::new_infer_height(vec![
+        Column::new(
+            "case".into(),
+            terms.iter().map(|t| t.case.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "term".into(),
+            terms.iter().map(|t| t.term.to_owned()).collect::<Vec<_>>(),
+        ),
+        col("particles", &|t| t.particles as f64),
+        col("median_relative_difference", &|t| t.median),
+        col("p99_relative_difference", &|t| t.p99),
+        col("largest_relative_difference", &|t| t.worst),
+        col("largest_at_iorig", &|t| t.worst_iorig as f64),
+        col("largest_difference_of_total", &|t| t.worst_of_total),
+        col("rms_acceleration_theirs", &|t| t.rms),
+        col("tolerance", &|t| t.tolerance),
+    ])
+}
+
+/// One row per case set beside the other code's run: the spreading, Σ(R), the step error
+/// and the accreted particles of both.
+pub fn comparison_frame(start: &RingState, results: &[CrossResult]) -> PolarsResult<DataFrame> {
+    let rows: Vec<&CrossResult> = results.iter().filter(|r| r.compare_label != "—").collect();
+    let col = |name: &str, f: &dyn Fn(&CrossResult) -> Option<f64>| {
+        Column::new(
+            name.into(),
+            rows.iter().map(|r| f(r)).collect::<Vec<Option<f64>>>(),
+        )
+    };
+    DataFrame::new_infer_height(vec![
+        Column::new(
+            "case".into(),
+            rows.iter().map(|r| r.label.clone()).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "viscosity_terms".into(),
+            rows.iter()
+                .map(|r| terms_name(r.viscosity_terms).to_owned())
+                .collect::<Vec<_>>(),
+        ),
+        col("growth_ours_au2", &|r| Some(growth(&r.ours, start))),
+        col("growth_theirs_au2", &|r| Some(growth(&r.theirs, start))),
+        col("growth_difference_percent", &|r| {
+            Some(100.0 * (growth(&r.ours, start) / growth(&r.theirs, start) - 1.0))
+        }),
+        col("largest_sigma_difference_of_peak", &|r| {
+            Some(largest_sigma_difference(&r.ours, &r.theirs))
+        }),
+        col("step_error_ours_au2", &|r| {
+            r.ours_halved
+                .as_ref()
+                .map(|h| growth(h, start) - growth(&r.ours, start))
+        }),
+        col("step_error_theirs_au2", &|r| {
+            r.theirs_halved
+                .as_ref()
+                .map(|h| growth(h, start) - growth(&r.theirs, start))
+        }),
+        col("sigma_step_error_ours_of_peak", &|r| {
+            r.ours_halved
+                .as_ref()
+                .map(|h| largest_sigma_difference(h, &r.ours))
+        }),
+        col("sigma_step_error_theirs_of_peak", &|r| {
+            r.theirs_halved
+                .as_ref()
+                .map(|h| largest_sigma_difference(h, &r.theirs))
+        }),
+        col("accreted_ours", &|r| Some(r.accreted_ours.len() as f64)),
+        col("accreted_theirs", &|r| Some(r.accreted_theirs.len() as f64)),
+        col("accreted_by_both", &|r| Some(common(r) as f64)),
+    ])
+}
+
+/// How many particles both stars took.
+fn common(r: &CrossResult) -> usize {
+    r.accreted_ours
+        .iter()
+        .filter(|k| r.accreted_theirs.binary_search(k).is_ok())
+        .count()
+}
+
+/// The markdown of the term-by-term table.
+pub(crate) fn terms_markdown(terms: &[TermComparison]) -> String {
+    let e = |x: f64| format!("{x:.1e}");
+    let mut s = String::from(
+        "## The accelerations on the initial state, particle by particle\n\n\
+         Ours on the initial state against the other code's over its first short step \
+         ((v₁ − v₀)/Δt less the star's mean pull; the star's −G M x/|x|³ is the same in both). \
+         Relative difference |a_ours − a_theirs|/|a_theirs| over every particle; \"AV\" is each code's case less its \
+         pressure-only case. Tolerance: (D + 1) tolh, both codes' h being converged to tolh.\n\n\
+         The last column is the largest |a_ours − a_theirs| over the particle's whole SPH acceleration (theirs): the \
+         AV, a difference of two whole accelerations, carries their errors, and nearly vanishes on a few particles, \
+         where its own relative difference is large without a large one in the force.\n\n\
+         | case | term | particles | median | 99 % | largest (iorig) | tolerance | rms \\|a\\| (theirs) | largest / \\|a_SPH\\| |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    for t in terms {
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} ({}) | {} | {} | {} |\n",
+            t.case,
+            t.term,
+            t.particles,
+            e(t.median),
+            e(t.p99),
+            e(t.worst),
+            t.worst_iorig,
+            e(t.tolerance),
+            e(t.rms),
+            e(t.worst_of_total),
+        ));
+    }
+    s
+}
+
+/// The markdown of the comparison at the end.
+pub(crate) fn comparison_markdown(start: &RingState, results: &[CrossResult]) -> String {
+    let sig = |x: f64| crate::report::significant_plain(x, 4);
+    let step = |h: &Option<RingState>, full: &RingState| match h {
+        Some(h) => format!(
+            "{:+.1e}, {:.1} %",
+            growth(h, start) - growth(full, start),
+            100.0 * largest_sigma_difference(h, full)
+        ),
+        None => "—".into(),
+    };
+    let mut s = String::from(
+        "## Ours against the other code at the end\n\n\
+         Δs² difference: ours/theirs − 1. Σ(R): the largest difference in any annulus, in % of the other code's \
+         peak. Step error: Δs² with every step criterion halved less Δs² (ours: the Courant and acceleration \
+         factors and the orbit fraction; theirs: C_cour and C_force), and the largest Σ difference the halving makes. Accreted: by ours, by theirs, by both \
+         (the same particles, by iorig).\n\n\
+         | case | our AV terms | Δs² ours | Δs² theirs | difference | largest Σ difference | our step error | their step error | accreted (ours / theirs / both) |\n\
+         |---|---|---|---|---|---|---|---|---|\n",
+    );
+    for r in results.iter().filter(|r| r.compare_label != "—") {
+        let (g_ours, g_theirs) = (growth(&r.ours, start), growth(&r.theirs, start));
+        s.push_str(&format!(
+            "| {} | {} | {} | {} | {:+.1} % | {:.1} % | {} | {} | {} / {} / {} |\n",
+            r.label,
+            terms_name(r.viscosity_terms),
+            sig(g_ours),
+            sig(g_theirs),
+            100.0 * (g_ours / g_theirs - 1.0),
+            100.0 * largest_sigma_difference(&r.ours, &r.theirs),
+            step(&r.ours_halved, &r.ours),
+            step(&r.theirs_halved, &r.theirs),
+            r.accreted_ours.len(),
+            r.accreted_theirs.len(),
+            common(r),
+        ));
     }
     s
 }

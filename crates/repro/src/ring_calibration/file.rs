@@ -177,6 +177,7 @@ impl CalibrationExperiment {
             sound_speed: self.reference().0,
             reference_radius: self.ring.radius,
             power: self.gas.sound_speed_power,
+            radius: sph_core::eos::Radius::Cylindrical,
         }
     }
 

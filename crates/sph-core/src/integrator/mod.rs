@@ -29,6 +29,7 @@ use crate::Vector;
 use crate::boundary::Domain;
 use crate::eos::SoundSpeed;
 use crate::error::{SphError, check_range};
+use crate::forces::{PairForm, ViscosityTerms};
 use crate::gravity::{Body, PointMass};
 use crate::kernel::Kernel;
 use crate::neighbours::Tree;
@@ -116,6 +117,9 @@ pub struct SimulationConfig {
     /// Lower and upper corners of a box periodic along every axis (D values each); `None`
     /// for open space.
     pub periodic_box: Option<(Vec<f64>, Vec<f64>)>,
+    /// How a pair's AV is written (the switch chooses the rest of the pair form): the
+    /// paper's Monaghan-Gingold Π_ij (the default) or Phantom's signal-speed halves.
+    pub viscosity_terms: ViscosityTerms,
     /// Renumber the particles in spatial order (the leaf order of a tree over their
     /// positions) at the start of every block, so that neighbours in space stay neighbours
     /// in memory as the disc shears. A particle's identity is kept in `Particles::id`.
@@ -142,6 +146,7 @@ impl Default for SimulationConfig {
             courant_signal: CourantSignal::Phantom,
             h_tolerance: 1e-6,
             periodic_box: None,
+            viscosity_terms: ViscosityTerms::MonaghanGingold,
             spatial_reorder: true,
         }
     }
@@ -473,6 +478,14 @@ impl<const D: usize> Simulation<D> {
         self.predicted = self.particles.velocity.clone();
         self.compute(&all, &vec![0.0; n], true)?;
         Ok(())
+    }
+
+    /// The pair form of the run's AV: the switch's, with the terms the configuration sets.
+    pub(crate) fn pair_form(&self) -> PairForm {
+        PairForm {
+            terms: self.config.viscosity_terms,
+            ..self.switch.pair_form()
+        }
     }
 
     /// The context a switch sees, for measuring switch values on a snapshot.

@@ -533,7 +533,7 @@ impl<const D: usize> Simulation<D> {
         let visc = Viscosity {
             alpha: cfg.alpha,
             beta: cfg.beta,
-            form: self.switch.pair_form(),
+            form: self.pair_form(),
         };
         let p = &self.particles;
         let view = NeighbourView {

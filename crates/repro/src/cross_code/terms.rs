@@ -1,0 +1,139 @@
+//! The accelerations term by term: ours on the initial state against the other code's over
+//! its first short step, particle by particle.
+//!
+//! For every case with a `step` dump, the SPH acceleration (pressure and AV; the star's
+//! pull, −G M x/|x|³ in both codes, is taken off the other code's) is compared per particle,
+//! |a_ours − a_theirs|/|a_theirs|; the AV alone is each code's case less its pressure-only
+//! case (the case with α = β = 0 and a step dump).
+
+use super::{CrossCase, CrossCodeExperiment, sph_accelerations, their_sph_accelerations};
+use crate::phantom_dump::{DumpParticles, PhantomDump};
+use sph_core::Vector;
+use std::path::Path;
+
+/// One term of one case, ours against theirs over every particle.
+#[derive(Debug, Clone)]
+pub struct TermComparison {
+    pub case: String,
+    /// "pressure + AV" or "AV".
+    pub term: &'static str,
+    pub particles: usize,
+    /// Median, 99th percentile and largest |a_ours − a_theirs|/|a_theirs|.
+    pub median: f64,
+    pub p99: f64,
+    pub worst: f64,
+    /// The other code's identity (`iorig`) of the particle with the largest difference.
+    pub worst_iorig: i64,
+    /// The rms of |a_theirs| over the particles (our units), the scale of the term.
+    pub rms: f64,
+    /// The largest |a_ours − a_theirs| over the particle's whole SPH acceleration (theirs):
+    /// the scale of the error of a term taken as the difference of two whole accelerations
+    /// (for "pressure + AV", `worst` itself).
+    pub worst_of_total: f64,
+    /// What the two codes' h solves allow: (D + 1) tolh with the other code's tolh, h being
+    /// converged to tolh in each and the pair terms scaling as h^−(D+1).
+    pub tolerance: f64,
+}
+
+/// Ours and theirs on every particle, and the tolerance of their difference.
+type BothCodes = (Vec<Vector<3>>, Vec<Vector<3>>, f64);
+
+/// Per-particle relative differences of `ours` against `theirs`, summarised.
+fn compare(
+    case: &str,
+    term: &'static str,
+    (ours, theirs): (&[Vector<3>], &[Vector<3>]),
+    total: &[Vector<3>],
+    iorig: &[i64],
+    tolerance: f64,
+) -> TermComparison {
+    let mut rel: Vec<(f64, usize)> = ours
+        .iter()
+        .zip(theirs)
+        .enumerate()
+        .map(|(k, (a, b))| ((a - b).norm() / b.norm(), k))
+        .collect();
+    rel.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let quantile = |q: f64| rel[((rel.len() - 1) as f64 * q).round() as usize].0;
+    let worst = rel[rel.len() - 1];
+    let rms = (theirs.iter().map(|a| a.norm_squared()).sum::<f64>() / theirs.len() as f64).sqrt();
+    let worst_of_total = ours
+        .iter()
+        .zip(theirs)
+        .zip(total)
+        .map(|((a, b), t)| (a - b).norm() / t.norm())
+        .fold(0.0, f64::max);
+    TermComparison {
+        case: case.to_owned(),
+        term,
+        particles: rel.len(),
+        median: quantile(0.5),
+        p99: quantile(0.99),
+        worst: worst.0,
+        worst_iorig: iorig[worst.1],
+        rms,
+        worst_of_total,
+        tolerance,
+    }
+}
+
+/// Every case's terms, in case order (the pressure-only case gives "pressure + AV" alone).
+pub fn term_comparisons(
+    exp: &CrossCodeExperiment,
+    root: &Path,
+    initial: &DumpParticles,
+) -> anyhow::Result<Vec<TermComparison>> {
+    let star_mass = exp.star.mass * initial.to_ours.1;
+    let header_tolh = |path: &Path| -> anyhow::Result<f64> {
+        Ok(PhantomDump::read(&root.join(path))?.header_real("tolh")?)
+    };
+    let both = |case: &CrossCase| -> anyhow::Result<Option<BothCodes>> {
+        let Some(step) = &case.step else {
+            return Ok(None);
+        };
+        let after = PhantomDump::read(&root.join(step))?.particles(true)?;
+        Ok(Some((
+            sph_accelerations(exp, initial, case)?,
+            their_sph_accelerations(initial, &after, star_mass)?,
+            4.0 * header_tolh(step)?,
+        )))
+    };
+    let pressure_only = exp
+        .cases
+        .iter()
+        .find(|c| c.alpha == 0.0 && c.beta == 0.0 && c.step.is_some());
+    let baseline = match pressure_only {
+        Some(c) => both(c)?,
+        None => None,
+    };
+    let mut out = Vec::new();
+    for case in &exp.cases {
+        let Some((ours, theirs, tolerance)) = both(case)? else {
+            continue;
+        };
+        out.push(compare(
+            &case.label,
+            "pressure + AV",
+            (&ours, &theirs),
+            &theirs,
+            &initial.iorig,
+            tolerance,
+        ));
+        if let Some((ours0, theirs0, _)) = &baseline
+            && (case.alpha > 0.0 || case.beta > 0.0)
+        {
+            let minus = |a: &[Vector<3>], b: &[Vector<3>]| -> Vec<Vector<3>> {
+                a.iter().zip(b).map(|(x, y)| x - y).collect()
+            };
+            out.push(compare(
+                &case.label,
+                "AV",
+                (&minus(&ours, ours0), &minus(&theirs, theirs0)),
+                &theirs,
+                &initial.iorig,
+                tolerance,
+            ));
+        }
+    }
+    Ok(out)
+}
