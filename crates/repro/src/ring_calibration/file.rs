@@ -108,6 +108,10 @@ pub struct CalibrationCase {
     pub alpha: f64,
     pub beta: f64,
     pub prediction: Prediction,
+    /// How the pair AV is written: the paper's Monaghan-Gingold Π_ij (the default) or
+    /// Phantom's signal-speed halves.
+    #[serde(default)]
+    pub viscosity_terms: sph_core::forces::ViscosityTerms,
 }
 
 /// `[scale.ci]`.

@@ -124,6 +124,7 @@ pub(crate) fn run_case(
         point_mass_forces: n.point_mass_forces,
         courant_signal: n.courant_signal,
         h_tolerance: n.h_tolerance,
+        viscosity_terms: case.viscosity_terms,
         ..Default::default()
     };
     let star = PointMass::star(ring.star_mass).with_accretion_radius(n.accretion_radius);
@@ -212,7 +213,7 @@ pub fn alpha_slopes(exp: &CalibrationExperiment, runs: &[CalibrationRun]) -> Vec
         (
             r.particles,
             r.realisation,
-            format!("{:?}", r.case.switch),
+            format!("{:?} {:?}", r.case.switch, r.case.viscosity_terms),
             r.case.beta.to_bits(),
         )
     };
