@@ -172,3 +172,32 @@ fn check_refuses_dumps_that_cannot_serve() {
         "{err}"
     );
 }
+
+#[test]
+fn the_step_study_at_ci_scale() {
+    // cross_code_ring_steps: the no-AV ring with every criterion a quarter, then an eighth,
+    // of cross_code_ring's, beside Phantom's runs of the same (at the CI scale ours ends at
+    // 1 % of the orbit).
+    let file = root().join("experiments/cross_code_ring_steps.toml");
+    let out = scratch("cross-code-steps");
+    let opts = RunOptions {
+        scale: Scale::Ci,
+        out: Some(out.clone()),
+        threads: Some(2),
+        ..RunOptions::default()
+    };
+    let (md, results, terms) = repro::cross_code::repro(&file, &root(), &opts).unwrap();
+    assert!(terms.is_empty(), "no step dump: no term table");
+    assert!(!md.contains("## The accelerations"), "{md}");
+    let r = &results[0];
+    let (ours, halved) = (&r.ours, r.ours_halved.as_ref().unwrap());
+    assert_eq!(ours.time, halved.time);
+    // Over 1 % of an orbit without AV the two step sizes agree on the ring's variance to
+    // 1e-4 of its growth's scale (s² ≈ 0.99 au², Δs² ≈ 1e-3 au² here).
+    assert!((ours.radial_variance - halved.radial_variance).abs() < 1e-4);
+    // Phantom's quarter and eighth runs both end one orbit at 10 au after the start.
+    let theirs_halved = r.theirs_halved.as_ref().unwrap();
+    assert_eq!(r.theirs.time, theirs_halved.time);
+    assert!(md.contains("C_cour 0.075, C_force 0.0625"), "{md}");
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -116,7 +116,7 @@ pub fn repro(
     crate::plots::register_font();
     crate::plots::png_and_svg(
         &out.join("sigma"),
-        (1000, 650),
+        figure::size(&results),
         &|a| profiles_on(a, &profile.edges, &start_state, &results),
         &|a| profiles_on(a, &profile.edges, &start_state, &results),
     )?;

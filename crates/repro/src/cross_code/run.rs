@@ -92,8 +92,9 @@ pub struct CrossResult {
     pub end_fraction: f64,
     pub wall_seconds: f64,
     pub particle_updates: u64,
-    /// How our pair AV was written.
+    /// How our pair AV was written, and whether the case has any (α or β above zero).
     pub viscosity_terms: ViscosityTerms,
+    pub viscous: bool,
     /// Ours again with every step criterion halved (`numerics.halved_steps`).
     pub ours_halved: Option<RingState>,
     /// The other code's run with its step criteria halved (`compare_halved`).
@@ -296,6 +297,7 @@ pub(crate) fn run_case(
         wall_seconds,
         particle_updates,
         viscosity_terms: case.viscosity_terms,
+        viscous: case.alpha > 0.0 || case.beta > 0.0,
         ours_halved,
         theirs_halved,
         accreted_ours,

@@ -156,11 +156,12 @@ pub(crate) fn markdown(
     s
 }
 
-/// The name of a reading in the tables.
-pub fn terms_name(terms: ViscosityTerms) -> &'static str {
-    match terms {
-        ViscosityTerms::MonaghanGingold => "Monaghan-Gingold Π_ij",
-        ViscosityTerms::SignalSpeed => "Phantom's signal-speed halves",
+/// The name of a reading in the tables ("no AV" for a case without).
+pub fn terms_name(r: &CrossResult) -> &'static str {
+    match (r.viscous, r.viscosity_terms) {
+        (false, _) => "no AV",
+        (true, ViscosityTerms::MonaghanGingold) => "Monaghan-Gingold Π_ij",
+        (true, ViscosityTerms::SignalSpeed) => "Phantom's signal-speed halves",
     }
 }
 
@@ -207,7 +208,7 @@ pub fn comparison_frame(start: &RingState, results: &[CrossResult]) -> PolarsRes
         Column::new(
             "viscosity_terms".into(),
             rows.iter()
-                .map(|r| terms_name(r.viscosity_terms).to_owned())
+                .map(|r| terms_name(r).to_owned())
                 .collect::<Vec<_>>(),
         ),
         col("growth_ours_au2", &|r| Some(growth(&r.ours, start))),
@@ -310,7 +311,7 @@ pub(crate) fn comparison_markdown(start: &RingState, results: &[CrossResult]) ->
         s.push_str(&format!(
             "| {} | {} | {} | {} | {:+.1} % | {:.1} % | {} | {} | {} / {} / {} |\n",
             r.label,
-            terms_name(r.viscosity_terms),
+            terms_name(r),
             sig(g_ours),
             sig(g_theirs),
             100.0 * (g_ours / g_theirs - 1.0),
