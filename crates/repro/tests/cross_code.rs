@@ -175,7 +175,8 @@ fn check_refuses_dumps_that_cannot_serve() {
 
 #[test]
 fn the_step_study_at_ci_scale() {
-    // cross_code_ring_steps: the no-AV ring with every criterion a quarter, then an eighth,
+    // cross_code_ring_steps: the no-AV ring (and the two AV forms in Phantom's terms) with
+    // every criterion a quarter, then an eighth,
     // of cross_code_ring's, beside Phantom's runs of the same (at the CI scale ours ends at
     // 1 % of the orbit).
     let file = root().join("experiments/cross_code_ring_steps.toml");
