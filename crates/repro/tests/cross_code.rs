@@ -76,6 +76,16 @@ fn the_ring_at_ci_scale() {
             ),
             (false, _) => assert!(t.median > 1e-2, "{t:?}"),
         }
+        if phantoms {
+            // The torque the term exerts on the inner half of the ring, summed over 10 000
+            // particles: the same to the accelerations' tolerance.
+            let ratio = t.torque_ours / t.torque_theirs;
+            assert!((ratio - 1.0).abs() < t.tolerance, "{t:?}");
+        } else if t.term == "AV" {
+            // The paper's Π_ij carries less angular momentum out than Phantom's halves on
+            // the same particles: those carry 1/Ω_i (about 1.18 here) and no pair means.
+            assert!(t.torque_ours.abs() < 0.85 * t.torque_theirs.abs(), "{t:?}");
+        }
     }
     for f in [
         "cross_code_ring.md",

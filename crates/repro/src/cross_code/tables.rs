@@ -185,6 +185,8 @@ pub fn terms_frame(terms: &[TermComparison]) -> PolarsResult<DataFrame> {
         col("largest_relative_difference", &|t| t.worst),
         col("largest_at_iorig", &|t| t.worst_iorig as f64),
         col("largest_difference_of_total", &|t| t.worst_of_total),
+        col("torque_inside_mean_radius_ours", &|t| t.torque_ours),
+        col("torque_inside_mean_radius_theirs", &|t| t.torque_theirs),
         col("rms_acceleration_theirs", &|t| t.rms),
         col("tolerance", &|t| t.tolerance),
     ])
@@ -264,13 +266,15 @@ pub(crate) fn terms_markdown(terms: &[TermComparison]) -> String {
          pressure-only case. Tolerance: (D + 1) tolh, both codes' h being converged to tolh.\n\n\
          The last column is the largest |a_ours − a_theirs| over the particle's whole SPH acceleration (theirs): the \
          AV, a difference of two whole accelerations, carries their errors, and nearly vanishes on a few particles, \
-         where its own relative difference is large without a large one in the force.\n\n\
-         | case | term | particles | median | 99 % | largest (iorig) | tolerance | rms \\|a\\| (theirs) | largest / \\|a_SPH\\| |\n\
-         |---|---|---|---|---|---|---|---|---|\n",
+         where its own relative difference is large without a large one in the force. Torque: the term's torque on \
+         the gas inside the ring's mean radius, Σ m (x a_y − y a_x) (M_sun au²/code time²), ours and theirs: for the AV, \
+         the angular momentum it carries out across the ring's middle.\n\n\
+         | case | term | particles | median | 99 % | largest (iorig) | tolerance | rms \\|a\\| (theirs) | largest / \\|a_SPH\\| | torque, ours / theirs |\n\
+         |---|---|---|---|---|---|---|---|---|---|\n",
     );
     for t in terms {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} ({}) | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} ({}) | {} | {} | {} | {} / {} |\n",
             t.case,
             t.term,
             t.particles,
@@ -281,6 +285,8 @@ pub(crate) fn terms_markdown(terms: &[TermComparison]) -> String {
             e(t.tolerance),
             e(t.rms),
             e(t.worst_of_total),
+            crate::report::significant_plain(t.torque_ours, 4),
+            crate::report::significant_plain(t.torque_theirs, 4),
         ));
     }
     s

@@ -30,6 +30,11 @@ pub struct TermComparison {
     /// the scale of the error of a term taken as the difference of two whole accelerations
     /// (for "pressure + AV", `worst` itself).
     pub worst_of_total: f64,
+    /// The term's torque on the gas inside the ring's mean radius, Σ m (x a_y − y a_x) over
+    /// those particles (M_sun au²/code time²), ours and theirs: for the AV, the angular
+    /// momentum it carries outwards across the ring's middle (the spreading's cause).
+    pub torque_ours: f64,
+    pub torque_theirs: f64,
     /// What the two codes' h solves allow: (D + 1) tolh with the other code's tolh, h being
     /// converged to tolh in each and the pair terms scaling as h^−(D+1).
     pub tolerance: f64,
@@ -44,9 +49,21 @@ fn compare(
     term: &'static str,
     (ours, theirs): (&[Vector<3>], &[Vector<3>]),
     total: &[Vector<3>],
-    iorig: &[i64],
+    initial: &DumpParticles,
     tolerance: f64,
 ) -> TermComparison {
+    let iorig = &initial.iorig;
+    let (mean_radius, _) = diagnostics::ring::radial_moments(&initial.position, &initial.mass);
+    let torque = |a: &[Vector<3>]| -> f64 {
+        initial
+            .position
+            .iter()
+            .zip(&initial.mass)
+            .zip(a)
+            .filter(|((x, _), _)| x[0].hypot(x[1]) < mean_radius)
+            .map(|((x, m), a)| m * (x[0] * a[1] - x[1] * a[0]))
+            .sum()
+    };
     let mut rel: Vec<(f64, usize)> = ours
         .iter()
         .zip(theirs)
@@ -73,6 +90,8 @@ fn compare(
         worst_iorig: iorig[worst.1],
         rms,
         worst_of_total,
+        torque_ours: torque(ours),
+        torque_theirs: torque(theirs),
         tolerance,
     }
 }
@@ -116,7 +135,7 @@ pub fn term_comparisons(
             "pressure + AV",
             (&ours, &theirs),
             &theirs,
-            &initial.iorig,
+            initial,
             tolerance,
         ));
         if let Some((ours0, theirs0, _)) = &baseline
@@ -130,7 +149,7 @@ pub fn term_comparisons(
                 "AV",
                 (&minus(&ours, ours0), &minus(&theirs, theirs0)),
                 &theirs,
-                &initial.iorig,
+                initial,
                 tolerance,
             ));
         }
