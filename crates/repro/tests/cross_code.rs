@@ -212,3 +212,38 @@ fn the_step_study_at_ci_scale() {
     assert!(md.contains("C_cour 0.075, C_force 0.0625"), "{md}");
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+#[test]
+fn the_times_study_at_ci_scale() {
+    // cross_code_ring_times: four cases ending at four of Phantom's dumps, each with its own
+    // number of synchronisation points at the paper's scale; the CI scale's one replaces them.
+    let file = root().join("experiments/cross_code_ring_times.toml");
+    let exp = repro::cross_code::CrossCodeExperiment::parse(
+        &std::fs::read_to_string(&file).unwrap(),
+        &file,
+    )
+    .unwrap();
+    let paper: Vec<usize> = exp.cases.iter().map(|c| c.samples(&exp.numerics)).collect();
+    assert_eq!(paper, [5, 10, 15, 20]);
+    let ci = exp.at_scale(Scale::Ci);
+    assert!(ci.cases.iter().all(|c| c.samples(&ci.numerics) == 1));
+    let out = scratch("cross-code-times");
+    let opts = RunOptions {
+        scale: Scale::Ci,
+        out: Some(out.clone()),
+        threads: Some(2),
+        ..RunOptions::default()
+    };
+    let (_, results, _) = repro::cross_code::repro(&file, &root(), &opts).unwrap();
+    // Each ends at 1 % of its own Phantom dump's time: 0.25, 0.5, 0.75 and 1 orbit.
+    let orbit = results[3].theirs.time;
+    for (r, f) in results.iter().zip([0.25, 0.5, 0.75, 1.0]) {
+        assert!((r.theirs.time / orbit - f).abs() < 1e-9, "{}", r.label);
+        assert!(
+            (r.ours.time / r.theirs.time - 0.01).abs() < 1e-12,
+            "{}",
+            r.label
+        );
+    }
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -83,6 +83,17 @@ pub struct CrossCase {
     /// time-step error.
     #[serde(default)]
     pub compare_halved: Option<PathBuf>,
+    /// This case's synchronisation points, where its run is shorter or longer than the
+    /// others' (`numerics.samples` otherwise; the CI scale's `samples` replaces both).
+    #[serde(default)]
+    pub samples: Option<usize>,
+}
+
+impl CrossCase {
+    /// The synchronisation points of this case's run.
+    pub fn samples(&self, numerics: &CrossNumerics) -> usize {
+        self.samples.unwrap_or(numerics.samples)
+    }
 }
 
 /// `[scale.ci]`: the run ends at this fraction of the compared dump's time.
@@ -138,6 +149,11 @@ impl CrossCodeExperiment {
         if scale == Scale::Ci {
             e.end_fraction = self.scale.ci.end_fraction.unwrap_or(1.0);
             e.numerics.samples = self.scale.ci.samples.unwrap_or(e.numerics.samples);
+            if self.scale.ci.samples.is_some() {
+                for case in &mut e.cases {
+                    case.samples = None;
+                }
+            }
         }
         e
     }
@@ -213,6 +229,9 @@ impl CrossCodeExperiment {
         for (k, case) in self.cases.iter().enumerate() {
             let key = |f: &str| format!("case[{k}].{f}");
             c.within(&key("alpha"), case.alpha, 0.0, 10.0)?;
+            if let Some(n) = case.samples {
+                c.count(&key("samples"), n, 1, 100_000)?;
+            }
             c.within(&key("beta"), case.beta, 0.0, 20.0)?;
             case.switch
                 .validate()

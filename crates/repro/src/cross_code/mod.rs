@@ -77,7 +77,8 @@ pub fn repro(
                     c,
                     &progress.bar(
                         &c.label,
-                        exp.numerics.samples as u64 * (1 + u64::from(exp.numerics.halved_steps)),
+                        c.samples(&exp.numerics) as u64
+                            * (1 + u64::from(exp.numerics.halved_steps)),
                     ),
                 )
             })

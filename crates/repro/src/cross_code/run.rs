@@ -126,7 +126,7 @@ fn engine_config(
         courant: n.courant * step_scale,
         acceleration_factor: n.acceleration_factor * step_scale,
         orbit_fraction: n.orbit_fraction * step_scale,
-        dt_max: (end - initial.time) / n.samples as f64,
+        dt_max: (end - initial.time) / case.samples(n) as f64,
         max_levels: n.max_levels,
         stepping: TimeStepping::Block,
         point_mass_forces: n.point_mass_forces,
@@ -226,13 +226,14 @@ fn evolve(
         case.switch.build::<3>(case.alpha)?,
     )
     .map_err(|e| anyhow::anyhow!("case `{}`: {e}", case.label))?;
-    for s in 1..=n.samples {
+    let samples = case.samples(n);
+    for s in 1..=samples {
         runner::stop_point(|| {
             format!(
                 "case `{}` stopped at sample {} of {}; nothing was written (this kind has no checkpoints: rerun to start again)",
                 case.label,
                 s - 1,
-                n.samples
+                samples
             )
         })?;
         sim.advance_block()
