@@ -60,8 +60,15 @@ fn the_ring_at_ci_scale() {
     // state is the same). In Phantom's terms ours are Phantom's on every particle, within
     // what the two codes' h solves allow ((D + 1) tolh); without AV too. The paper's Π_ij is
     // another equation: it differs by far more.
-    assert_eq!(terms.len(), 9);
-    for t in &terms {
+    assert_eq!(terms.len(), 10);
+    // Our h on Phantom's particles is Phantom's, each converged to its tolerance (1e-4).
+    let h = &terms[0];
+    assert_eq!((h.term, h.particles), ("h", 20_000));
+    assert!(
+        h.worst < h.tolerance && (h.tolerance - 2e-4).abs() < 1e-15,
+        "{h:?}"
+    );
+    for t in &terms[1..] {
         assert_eq!(t.particles, 20_000);
         assert!((t.tolerance - 4e-4).abs() < 1e-15);
         let phantoms = t.case.contains("Phantom's terms") || t.case.starts_with("no AV");
@@ -79,12 +86,13 @@ fn the_ring_at_ci_scale() {
         if phantoms {
             // The torque the term exerts on the inner half of the ring, summed over 10 000
             // particles: the same to the accelerations' tolerance.
-            let ratio = t.torque_ours / t.torque_theirs;
+            let ratio = t.torque_ours.unwrap() / t.torque_theirs.unwrap();
             assert!((ratio - 1.0).abs() < t.tolerance, "{t:?}");
         } else if t.term == "AV" {
             // The paper's Π_ij carries less angular momentum out than Phantom's halves on
             // the same particles: those carry 1/Ω_i (about 1.18 here) and no pair means.
-            assert!(t.torque_ours.abs() < 0.85 * t.torque_theirs.abs(), "{t:?}");
+            let (ours, theirs) = (t.torque_ours.unwrap(), t.torque_theirs.unwrap());
+            assert!(ours.abs() < 0.85 * theirs.abs(), "{t:?}");
         }
     }
     for f in [

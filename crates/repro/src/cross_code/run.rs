@@ -152,13 +152,13 @@ fn particles_of(initial: &DumpParticles) -> anyhow::Result<Particles<3>> {
     Ok(particles)
 }
 
-/// Our SPH acceleration (pressure and AV, no star) of every particle of the dump's state,
-/// in the dump's order, as `case` computes it.
+/// Our SPH acceleration (pressure and AV, no star) and smoothing length of every particle
+/// of the dump's state, in the dump's order, as `case` computes them.
 pub(crate) fn sph_accelerations(
     exp: &CrossCodeExperiment,
     initial: &DumpParticles,
     case: &CrossCase,
-) -> anyhow::Result<Vec<Vector<3>>> {
+) -> anyhow::Result<(Vec<Vector<3>>, Vec<f64>)> {
     let config = engine_config(exp, initial, case, initial.time + 1.0, 1.0)?;
     let sim = Simulation::new(
         particles_of(initial)?,
@@ -169,10 +169,12 @@ pub(crate) fn sph_accelerations(
     .map_err(|e| anyhow::anyhow!("case `{}`: {e}", case.label))?;
     let p = &sim.particles;
     let mut a = vec![Vector::<3>::zeros(); p.len()];
+    let mut h = vec![0.0; p.len()];
     for (k, &id) in p.id.iter().enumerate() {
         a[id as usize] = p.acceleration[k];
+        h[id as usize] = p.smoothing_length[k];
     }
-    Ok(a)
+    Ok((a, h))
 }
 
 /// The other code's SPH acceleration over its one short step from `initial` to `step`

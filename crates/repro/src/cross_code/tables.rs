@@ -185,8 +185,14 @@ pub fn terms_frame(terms: &[TermComparison]) -> PolarsResult<DataFrame> {
         col("largest_relative_difference", &|t| t.worst),
         col("largest_at_iorig", &|t| t.worst_iorig as f64),
         col("largest_difference_of_total", &|t| t.worst_of_total),
-        col("torque_inside_mean_radius_ours", &|t| t.torque_ours),
-        col("torque_inside_mean_radius_theirs", &|t| t.torque_theirs),
+        Column::new(
+            "torque_inside_mean_radius_ours".into(),
+            terms.iter().map(|t| t.torque_ours).collect::<Vec<_>>(),
+        ),
+        Column::new(
+            "torque_inside_mean_radius_theirs".into(),
+            terms.iter().map(|t| t.torque_theirs).collect::<Vec<_>>(),
+        ),
         col("rms_acceleration_theirs", &|t| t.rms),
         col("tolerance", &|t| t.tolerance),
     ])
@@ -263,7 +269,8 @@ pub(crate) fn terms_markdown(terms: &[TermComparison]) -> String {
          Ours on the initial state against the other code's over its first short step \
          ((v₁ − v₀)/Δt less the star's mean pull; the star's −G M x/|x|³ is the same in both). \
          Relative difference |a_ours − a_theirs|/|a_theirs| over every particle; \"AV\" is each code's case less its \
-         pressure-only case. Tolerance: (D + 1) tolh, both codes' h being converged to tolh.\n\n\
+         pressure-only case. Tolerance: (D + 1) tolh, both codes' h being converged to tolh; for h itself (ours solved \
+         on the initial state, theirs after the step), the sum of the two codes' tolerances; rms: of \\|a\\| or of h.\n\n\
          The last column is the largest |a_ours − a_theirs| over the particle's whole SPH acceleration (theirs): the \
          AV, a difference of two whole accelerations, carries their errors, and nearly vanishes on a few particles, \
          where its own relative difference is large without a large one in the force. Torque: the term's torque on \
@@ -274,7 +281,7 @@ pub(crate) fn terms_markdown(terms: &[TermComparison]) -> String {
     );
     for t in terms {
         s.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} ({}) | {} | {} | {} | {} / {} |\n",
+            "| {} | {} | {} | {} | {} | {} ({}) | {} | {} | {} | {} |\n",
             t.case,
             t.term,
             t.particles,
@@ -285,8 +292,14 @@ pub(crate) fn terms_markdown(terms: &[TermComparison]) -> String {
             e(t.tolerance),
             e(t.rms),
             e(t.worst_of_total),
-            crate::report::significant_plain(t.torque_ours, 4),
-            crate::report::significant_plain(t.torque_theirs, 4),
+            match (t.torque_ours, t.torque_theirs) {
+                (Some(a), Some(b)) => format!(
+                    "{} / {}",
+                    crate::report::significant_plain(a, 4),
+                    crate::report::significant_plain(b, 4)
+                ),
+                _ => "—".into(),
+            },
         ));
     }
     s

@@ -33,8 +33,9 @@ pub struct TermComparison {
     /// The term's torque on the gas inside the ring's mean radius, Σ m (x a_y − y a_x) over
     /// those particles (M_sun au²/code time²), ours and theirs: for the AV, the angular
     /// momentum it carries outwards across the ring's middle (the spreading's cause).
-    pub torque_ours: f64,
-    pub torque_theirs: f64,
+    /// (`None` for h.)
+    pub torque_ours: Option<f64>,
+    pub torque_theirs: Option<f64>,
     /// What the two codes' h solves allow: (D + 1) tolh with the other code's tolh, h being
     /// converged to tolh in each and the pair terms scaling as h^−(D+1).
     pub tolerance: f64,
@@ -42,6 +43,42 @@ pub struct TermComparison {
 
 /// Ours and theirs on every particle, and the tolerance of their difference.
 type BothCodes = (Vec<Vector<3>>, Vec<Vector<3>>, f64);
+/// With both codes' smoothing lengths.
+type WithH = (BothCodes, Vec<f64>, Vec<f64>);
+
+/// The smoothing lengths: ours solved on the initial state against the other code's after
+/// its short step (h moves by O(Δt/t_dyn) over it), per particle.
+fn compare_h(
+    case: &str,
+    ours: &[f64],
+    theirs: &[f64],
+    iorig: &[i64],
+    tolerance: f64,
+) -> TermComparison {
+    let mut rel: Vec<(f64, usize)> = ours
+        .iter()
+        .zip(theirs)
+        .enumerate()
+        .map(|(k, (a, b))| ((a - b).abs() / b, k))
+        .collect();
+    rel.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let quantile = |q: f64| rel[((rel.len() - 1) as f64 * q).round() as usize].0;
+    let worst = rel[rel.len() - 1];
+    TermComparison {
+        case: case.to_owned(),
+        term: "h",
+        particles: rel.len(),
+        median: quantile(0.5),
+        p99: quantile(0.99),
+        worst: worst.0,
+        worst_iorig: iorig[worst.1],
+        rms: (theirs.iter().map(|h| h * h).sum::<f64>() / theirs.len() as f64).sqrt(),
+        worst_of_total: worst.0,
+        torque_ours: None,
+        torque_theirs: None,
+        tolerance,
+    }
+}
 
 /// Per-particle relative differences of `ours` against `theirs`, summarised.
 fn compare(
@@ -90,44 +127,58 @@ fn compare(
         worst_iorig: iorig[worst.1],
         rms,
         worst_of_total,
-        torque_ours: torque(ours),
-        torque_theirs: torque(theirs),
+        torque_ours: Some(torque(ours)),
+        torque_theirs: Some(torque(theirs)),
         tolerance,
     }
 }
 
-/// Every case's terms, in case order (the pressure-only case gives "pressure + AV" alone).
+/// Every case's terms, in case order: h on the pressure-only case (the case with α = β = 0
+/// and a step dump), then each case's whole SPH acceleration and, but for that case, its AV.
 pub fn term_comparisons(
     exp: &CrossCodeExperiment,
     root: &Path,
     initial: &DumpParticles,
 ) -> anyhow::Result<Vec<TermComparison>> {
     let star_mass = exp.star.mass * initial.to_ours.1;
-    let header_tolh = |path: &Path| -> anyhow::Result<f64> {
-        Ok(PhantomDump::read(&root.join(path))?.header_real("tolh")?)
-    };
-    let both = |case: &CrossCase| -> anyhow::Result<Option<BothCodes>> {
+    // A case's accelerations in both codes, its tolerance, and both codes' h.
+    let both = |case: &CrossCase| -> anyhow::Result<Option<WithH>> {
         let Some(step) = &case.step else {
             return Ok(None);
         };
-        let after = PhantomDump::read(&root.join(step))?.particles(true)?;
+        let dump = PhantomDump::read(&root.join(step))?;
+        let tolh = dump.header_real("tolh")?;
+        let after = dump.particles(true)?;
+        let (ours, h) = sph_accelerations(exp, initial, case)?;
+        let theirs = their_sph_accelerations(initial, &after, star_mass)?;
         Ok(Some((
-            sph_accelerations(exp, initial, case)?,
-            their_sph_accelerations(initial, &after, star_mass)?,
-            4.0 * header_tolh(step)?,
+            (ours, theirs, 4.0 * tolh),
+            h,
+            after.smoothing_length,
         )))
     };
+    let mut out = Vec::new();
     let pressure_only = exp
         .cases
         .iter()
         .find(|c| c.alpha == 0.0 && c.beta == 0.0 && c.step.is_some());
     let baseline = match pressure_only {
-        Some(c) => both(c)?,
+        Some(c) => both(c)?.map(|(codes, h_ours, h_theirs)| {
+            let tolh = codes.2 / 4.0;
+            // Both h converged, each to its own tolerance.
+            out.push(compare_h(
+                &c.label,
+                &h_ours,
+                &h_theirs,
+                &initial.iorig,
+                tolh + exp.numerics.h_tolerance,
+            ));
+            codes
+        }),
         None => None,
     };
-    let mut out = Vec::new();
     for case in &exp.cases {
-        let Some((ours, theirs, tolerance)) = both(case)? else {
+        let Some(((ours, theirs, tolerance), _, _)) = both(case)? else {
             continue;
         };
         out.push(compare(
