@@ -8,10 +8,18 @@ use repro::runner::RunOptions;
 mod common;
 use common::{root, scratch};
 
-#[test]
-fn the_ring_at_ci_scale() {
-    let file = root().join("experiments/cross_code_ring.toml");
-    let out = scratch("cross-code");
+/// An experiment file of this kind run at the CI scale into a scratch folder: its markdown,
+/// cases and terms, and the folder.
+fn run_at_ci_scale(
+    name: &str,
+) -> (
+    String,
+    Vec<repro::cross_code::CrossResult>,
+    Vec<repro::cross_code::TermComparison>,
+    std::path::PathBuf,
+) {
+    let file = root().join(format!("experiments/{name}.toml"));
+    let out = scratch(name);
     let opts = RunOptions {
         scale: Scale::Ci,
         out: Some(out.clone()),
@@ -19,6 +27,12 @@ fn the_ring_at_ci_scale() {
         ..RunOptions::default()
     };
     let (md, results, terms) = repro::cross_code::repro(&file, &root(), &opts).unwrap();
+    (md, results, terms, out)
+}
+
+#[test]
+fn the_ring_at_ci_scale() {
+    let (md, results, terms, out) = run_at_ci_scale("cross_code_ring");
     assert_eq!(results.len(), 6);
     for r in &results {
         // Ours ends at 1 % of the compared dump's time (one orbit at 10 au).
@@ -197,15 +211,7 @@ fn the_step_study_at_ci_scale() {
     // every criterion a quarter, then an eighth,
     // of cross_code_ring's, beside Phantom's runs of the same (at the CI scale ours ends at
     // 1 % of the orbit).
-    let file = root().join("experiments/cross_code_ring_steps.toml");
-    let out = scratch("cross-code-steps");
-    let opts = RunOptions {
-        scale: Scale::Ci,
-        out: Some(out.clone()),
-        threads: Some(2),
-        ..RunOptions::default()
-    };
-    let (md, results, terms) = repro::cross_code::repro(&file, &root(), &opts).unwrap();
+    let (md, results, terms, out) = run_at_ci_scale("cross_code_ring_steps");
     assert!(terms.is_empty(), "no step dump: no term table");
     assert!(!md.contains("## The accelerations"), "{md}");
     let r = &results[0];
@@ -235,14 +241,7 @@ fn the_times_study_at_ci_scale() {
     assert_eq!(paper, [5, 10, 15, 20]);
     let ci = exp.at_scale(Scale::Ci);
     assert!(ci.cases.iter().all(|c| c.samples(&ci.numerics) == 1));
-    let out = scratch("cross-code-times");
-    let opts = RunOptions {
-        scale: Scale::Ci,
-        out: Some(out.clone()),
-        threads: Some(2),
-        ..RunOptions::default()
-    };
-    let (_, results, _) = repro::cross_code::repro(&file, &root(), &opts).unwrap();
+    let (_, results, _, out) = run_at_ci_scale("cross_code_ring_times");
     // Each ends at 1 % of its own Phantom dump's time: 0.25, 0.5, 0.75 and 1 orbit.
     let orbit = results[3].theirs.time;
     for (r, f) in results.iter().zip([0.25, 0.5, 0.75, 1.0]) {

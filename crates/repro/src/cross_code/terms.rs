@@ -46,6 +46,32 @@ type BothCodes = (Vec<Vector<3>>, Vec<Vector<3>>, f64);
 /// With both codes' smoothing lengths.
 type WithH = (BothCodes, Vec<f64>, Vec<f64>);
 
+/// The median, 99th percentile and largest of per-particle differences, and where the
+/// largest is (its index).
+struct Distribution {
+    count: usize,
+    median: f64,
+    p99: f64,
+    largest: f64,
+    largest_at: usize,
+}
+
+impl Distribution {
+    fn of(values: impl Iterator<Item = f64>) -> Self {
+        let mut v: Vec<(f64, usize)> = values.enumerate().map(|(k, x)| (x, k)).collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let quantile = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize].0;
+        let (largest, largest_at) = v[v.len() - 1];
+        Self {
+            count: v.len(),
+            median: quantile(0.5),
+            p99: quantile(0.99),
+            largest,
+            largest_at,
+        }
+    }
+}
+
 /// The smoothing lengths: ours solved on the initial state against the other code's after
 /// its short step (h moves by O(Δt/t_dyn) over it), per particle.
 fn compare_h(
@@ -55,25 +81,17 @@ fn compare_h(
     iorig: &[i64],
     tolerance: f64,
 ) -> TermComparison {
-    let mut rel: Vec<(f64, usize)> = ours
-        .iter()
-        .zip(theirs)
-        .enumerate()
-        .map(|(k, (a, b))| ((a - b).abs() / b, k))
-        .collect();
-    rel.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let quantile = |q: f64| rel[((rel.len() - 1) as f64 * q).round() as usize].0;
-    let worst = rel[rel.len() - 1];
+    let d = Distribution::of(ours.iter().zip(theirs).map(|(a, b)| (a - b).abs() / b));
     TermComparison {
         case: case.to_owned(),
         term: "h",
-        particles: rel.len(),
-        median: quantile(0.5),
-        p99: quantile(0.99),
-        worst: worst.0,
-        worst_iorig: iorig[worst.1],
+        particles: d.count,
+        median: d.median,
+        p99: d.p99,
+        worst: d.largest,
+        worst_iorig: iorig[d.largest_at],
         rms: (theirs.iter().map(|h| h * h).sum::<f64>() / theirs.len() as f64).sqrt(),
-        worst_of_total: worst.0,
+        worst_of_total: d.largest,
         torque_ours: None,
         torque_theirs: None,
         tolerance,
@@ -101,15 +119,11 @@ fn compare(
             .map(|((x, m), a)| m * (x[0] * a[1] - x[1] * a[0]))
             .sum()
     };
-    let mut rel: Vec<(f64, usize)> = ours
-        .iter()
-        .zip(theirs)
-        .enumerate()
-        .map(|(k, (a, b))| ((a - b).norm() / b.norm(), k))
-        .collect();
-    rel.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let quantile = |q: f64| rel[((rel.len() - 1) as f64 * q).round() as usize].0;
-    let worst = rel[rel.len() - 1];
+    let d = Distribution::of(
+        ours.iter()
+            .zip(theirs)
+            .map(|(a, b)| (a - b).norm() / b.norm()),
+    );
     let rms = (theirs.iter().map(|a| a.norm_squared()).sum::<f64>() / theirs.len() as f64).sqrt();
     let worst_of_total = ours
         .iter()
@@ -120,11 +134,11 @@ fn compare(
     TermComparison {
         case: case.to_owned(),
         term,
-        particles: rel.len(),
-        median: quantile(0.5),
-        p99: quantile(0.99),
-        worst: worst.0,
-        worst_iorig: iorig[worst.1],
+        particles: d.count,
+        median: d.median,
+        p99: d.p99,
+        worst: d.largest,
+        worst_iorig: iorig[d.largest_at],
         rms,
         worst_of_total,
         torque_ours: Some(torque(ours)),
