@@ -96,7 +96,7 @@ fn the_study_tabulates_the_members_and_follows_the_sign_of_b_minus_nk() {
     member(&dir, "ci", 500, 0.5, 0.5, "ci");
     let err = repro::resolution::repro(&study(&dir, &["n1", "ci"]), &root(), &opts).unwrap_err();
     assert!(
-        format!("{err:#}").contains("run at scale Some(\"ci\")"),
+        format!("{err:#}").contains("run at scale `ci`, the study asks `paper`"),
         "{err:#}"
     );
     let err =

@@ -223,8 +223,12 @@ fn read_member(dir: &Path, name: &str, scale: crate::Scale) -> anyhow::Result<Me
     let want = crate::merge::scale_name(scale);
     match record.get("scale").and_then(|v| v.as_str()) {
         Some(s) if s == want => {}
-        other => anyhow::bail!(
-            "{}: run at scale {other:?}, the study asks `{want}`",
+        Some(other) => anyhow::bail!(
+            "{}: run at scale `{other}`, the study asks `{want}`",
+            dir.display()
+        ),
+        None => anyhow::bail!(
+            "{}: its run.toml names no scale, the study asks `{want}`",
             dir.display()
         ),
     }
