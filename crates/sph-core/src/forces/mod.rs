@@ -229,8 +229,14 @@ fn hydro_force_batched<const D: usize, const GENERAL: bool>(
     let pi_term = view.factors[i].pressure_term;
     let fi = p.av_multiplier[i];
     let kernel_i = ScaledKernel::<D>::with_inverse_h(kernel, view.factors[i].inverse_h);
-    let signal_terms = visc.form.terms == ViscosityTerms::SignalSpeed;
-    let inverse_omega_i = 1.0 / p.omega[i];
+    let signal_terms = GENERAL && visc.form.terms == ViscosityTerms::SignalSpeed;
+    let inverse_omega_i = if signal_terms { 1.0 / p.omega[i] } else { 1.0 };
+    let halves = SignalSpeedHalves {
+        alpha: visc.alpha,
+        beta: visc.beta,
+        linear_term_only: visc.form.linear_term_only,
+        disc_form: visc.form.receding_pairs,
+    };
     let rec = visc.form.reconstruction.unwrap_or(Reconstruction {
         eta_crit: 0.0,
         eta_fold: 1.0,
@@ -260,7 +266,7 @@ fn hydro_force_batched<const D: usize, const GENERAL: bool>(
             if GENERAL && visc.form.reconstruction.is_some() {
                 b.reconstruction[k] = reconstruction_correction(&rec, view, i, j, &rij);
             }
-            if GENERAL && signal_terms {
+            if signal_terms {
                 b.inverse_omega[k] = 1.0 / p.omega[j];
             }
         }
@@ -317,13 +323,7 @@ fn hydro_force_batched<const D: usize, const GENERAL: bool>(
             let viscous = applies && (alpha_ij > 0.0 || beta_ij > 0.0);
             let m_j = b.mass[k];
             // The pair's AV: Π_ij ∇W̄_ij, or the two signal-speed halves.
-            let (av_scalar, av_heating) = if GENERAL && signal_terms {
-                let halves = SignalSpeedHalves {
-                    alpha: visc.alpha,
-                    beta: visc.beta,
-                    linear_term_only: visc.form.linear_term_only,
-                    disc_form: visc.form.receding_pairs,
-                };
+            let (av_scalar, av_heating) = if signal_terms {
                 let approach_av = vr_av * inv_r;
                 let q_i = halves.q_over_rho2(fi, ci, hi, rho_i, approach_av, inv_r);
                 let q_j = halves.q_over_rho2(b.av_multiplier[k], cj, hj, rho_j, approach_av, inv_r);
