@@ -41,10 +41,15 @@ pub struct TermComparison {
     pub tolerance: f64,
 }
 
-/// Ours and theirs on every particle, and the tolerance of their difference.
-type BothCodes = (Vec<Vector<3>>, Vec<Vector<3>>, f64);
-/// With both codes' smoothing lengths.
-type WithH = (BothCodes, Vec<f64>, Vec<f64>);
+/// One case on the initial state in both codes: each particle's SPH acceleration and h,
+/// ours and theirs, and the other code's tolh.
+struct BothCodes {
+    ours: Vec<Vector<3>>,
+    theirs: Vec<Vector<3>>,
+    h_ours: Vec<f64>,
+    h_theirs: Vec<f64>,
+    tolh: f64,
+}
 
 /// The median, 99th percentile and largest of per-particle differences, and where the
 /// largest is (its index).
@@ -155,56 +160,65 @@ pub fn term_comparisons(
     initial: &DumpParticles,
 ) -> anyhow::Result<Vec<TermComparison>> {
     let star_mass = exp.star.mass * initial.to_ours.1;
-    // A case's accelerations in both codes, its tolerance, and both codes' h.
-    let both = |case: &CrossCase| -> anyhow::Result<Option<WithH>> {
+    let both = |case: &CrossCase| -> anyhow::Result<Option<BothCodes>> {
         let Some(step) = &case.step else {
             return Ok(None);
         };
         let dump = PhantomDump::read(&root.join(step))?;
         let tolh = dump.header_real("tolh")?;
         let after = dump.particles(true)?;
-        let (ours, h) = sph_accelerations(exp, initial, case)?;
-        let theirs = their_sph_accelerations(initial, &after, star_mass)?;
-        Ok(Some((
-            (ours, theirs, 4.0 * tolh),
-            h,
-            after.smoothing_length,
-        )))
+        let (ours, h_ours) = sph_accelerations(exp, initial, case)?;
+        Ok(Some(BothCodes {
+            theirs: their_sph_accelerations(initial, &after, star_mass)?,
+            ours,
+            h_ours,
+            h_theirs: after.smoothing_length,
+            tolh,
+        }))
     };
-    let mut out = Vec::new();
+    let is_pressure_only = |c: &CrossCase| c.alpha == 0.0 && c.beta == 0.0;
     let pressure_only = exp
         .cases
         .iter()
-        .find(|c| c.alpha == 0.0 && c.beta == 0.0 && c.step.is_some());
+        .position(|c| is_pressure_only(c) && c.step.is_some());
     let baseline = match pressure_only {
-        Some(c) => both(c)?.map(|(codes, h_ours, h_theirs)| {
-            let tolh = codes.2 / 4.0;
-            // Both h converged, each to its own tolerance.
-            out.push(compare_h(
-                &c.label,
-                &h_ours,
-                &h_theirs,
-                &initial.iorig,
-                tolh + exp.numerics.h_tolerance,
-            ));
-            codes
-        }),
+        Some(k) => both(&exp.cases[k])?,
         None => None,
     };
-    for case in &exp.cases {
-        let Some(((ours, theirs, tolerance), _, _)) = both(case)? else {
+    let mut out = Vec::new();
+    if let (Some(k), Some(b)) = (pressure_only, &baseline) {
+        // Both h converged, each to its own tolerance.
+        out.push(compare_h(
+            &exp.cases[k].label,
+            &b.h_ours,
+            &b.h_theirs,
+            &initial.iorig,
+            b.tolh + exp.numerics.h_tolerance,
+        ));
+    }
+    for (k, case) in exp.cases.iter().enumerate() {
+        let computed;
+        let codes = if Some(k) == pressure_only {
+            baseline.as_ref()
+        } else {
+            computed = both(case)?;
+            computed.as_ref()
+        };
+        let Some(codes) = codes else {
             continue;
         };
+        // The pair terms scale as h^−(D+1), each h converged to tolh.
+        let tolerance = 4.0 * codes.tolh;
         out.push(compare(
             &case.label,
             "pressure + AV",
-            (&ours, &theirs),
-            &theirs,
+            (&codes.ours, &codes.theirs),
+            &codes.theirs,
             initial,
             tolerance,
         ));
-        if let Some((ours0, theirs0, _)) = &baseline
-            && (case.alpha > 0.0 || case.beta > 0.0)
+        if let Some(b) = &baseline
+            && !is_pressure_only(case)
         {
             let minus = |a: &[Vector<3>], b: &[Vector<3>]| -> Vec<Vector<3>> {
                 a.iter().zip(b).map(|(x, y)| x - y).collect()
@@ -212,8 +226,11 @@ pub fn term_comparisons(
             out.push(compare(
                 &case.label,
                 "AV",
-                (&minus(&ours, ours0), &minus(&theirs, theirs0)),
-                &theirs,
+                (
+                    &minus(&codes.ours, &b.ours),
+                    &minus(&codes.theirs, &b.theirs),
+                ),
+                &codes.theirs,
                 initial,
                 tolerance,
             ));
