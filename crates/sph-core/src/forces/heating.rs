@@ -68,29 +68,25 @@ pub fn viscous_heating_terms<const D: usize>(
             let inv_r = 1.0 / r;
             let approach = vr_av * inv_r;
             let weight = fj.mass * kernel_i.derivative(r) / p.omega[i] * vr * inv_r;
-            let reach = if visc.form.receding_pairs {
-                hi * inv_r
-            } else {
-                1.0
-            };
-            let half = |beta: f64| {
+            // One particle's half with only the linear term (β = 0) or only the quadratic (α = 0).
+            let half = |alpha: f64, beta: f64| {
                 let h = SignalSpeedHalves {
-                    alpha: 0.0,
+                    alpha,
                     beta,
                     linear_term_only: true,
                     disc_form: visc.form.receding_pairs,
                 };
                 h.q_over_rho2(fi, ci, hi, rho_i, approach, inv_r)
             };
-            out.linear += weight * (-0.5 * visc.alpha * fi * ci * reach * approach / rho_i);
+            out.linear += weight * half(visc.alpha, 0.0);
             if approaching {
                 let beta_i = if visc.form.linear_term_only {
                     visc.beta
                 } else {
                     visc.beta * fi
                 };
-                out.quadratic += weight * half(beta_i);
-                out.quadratic_unswitched += weight * half(visc.beta);
+                out.quadratic += weight * half(0.0, beta_i);
+                out.quadratic_unswitched += weight * half(0.0, visc.beta);
             }
             continue;
         }
