@@ -233,13 +233,19 @@ pub fn validate_av(
 }
 
 /// `[numerics]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Clone, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Numerics {
     pub kernel: Kernel,
     pub neighbours: f64,
     pub stepping: TimeStepping,
+    /// Block levels below the sample interval that the tick grid starts with; it deepens by
+    /// itself when a particle needs a shorter step.
     pub max_levels: u32,
+    /// The deepest block level a particle may take (a shorter step stops the run with an
+    /// error naming the particle); absent: no cap but the tick grid's exactness.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub level_cap: Option<u32>,
     pub courant: f64,
     pub acceleration_factor: f64,
     pub orbit_fraction: f64,
@@ -258,6 +264,30 @@ pub struct Numerics {
     pub courant_signal: sph_core::CourantSignal,
 }
 
+/// As `#[derive(Debug)]` would print it, but without `level_cap` while it is unset: a
+/// planet-disc checkpoint's fingerprint is the experiment's Debug text, and checkpoints and
+/// records written before the field existed must stay valid.
+impl std::fmt::Debug for Numerics {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("Numerics");
+        d.field("kernel", &self.kernel)
+            .field("neighbours", &self.neighbours)
+            .field("stepping", &self.stepping)
+            .field("max_levels", &self.max_levels);
+        if let Some(cap) = self.level_cap {
+            d.field("level_cap", &cap);
+        }
+        d.field("courant", &self.courant)
+            .field("acceleration_factor", &self.acceleration_factor)
+            .field("orbit_fraction", &self.orbit_fraction)
+            .field("sample_interval_years", &self.sample_interval_years)
+            .field("h_tolerance", &self.h_tolerance)
+            .field("point_mass_forces", &self.point_mass_forces)
+            .field("courant_signal", &self.courant_signal)
+            .finish()
+    }
+}
+
 impl Numerics {
     /// Checks the values against their allowed ranges, for a run of `duration_years`.
     pub fn validate(&self, c: &Checker, duration_years: f64) -> Result<(), ConfigError> {
@@ -269,6 +299,14 @@ impl Numerics {
             self.h_tolerance,
             self.max_levels,
         )?;
+        if let Some(cap) = self.level_cap {
+            c.count(
+                "numerics.level_cap",
+                cap as usize,
+                self.max_levels as usize,
+                52,
+            )?;
+        }
         c.sample_interval(
             "numerics.sample_interval_years",
             self.sample_interval_years,
@@ -299,6 +337,7 @@ impl Numerics {
             orbit_fraction: self.orbit_fraction,
             dt_max: sph_core::units::years_to_code(self.sample_interval_years),
             max_levels: self.max_levels,
+            level_cap: self.level_cap,
             stepping: self.stepping,
             point_mass_forces: self.point_mass_forces,
             courant_signal: self.courant_signal,
@@ -362,5 +401,31 @@ mod tests {
         assert_eq!(format!("{m:?}"), before);
         m.seeds = 3;
         assert!(format!("{m:?}").ends_with("seed: 7, seeds: 3 }"));
+    }
+
+    #[test]
+    fn numerics_debug_omits_an_unset_level_cap_as_checkpoint_fingerprints_need() {
+        let mut n: Numerics = toml::from_str(
+            r#"
+            kernel = "cubic_spline"
+            neighbours = 50.0
+            stepping = "block"
+            max_levels = 14
+            courant = 0.3
+            acceleration_factor = 0.3
+            orbit_fraction = 0.005
+            sample_interval_years = 1.0
+            h_tolerance = 1e-6
+            "#,
+        )
+        .expect("a valid [numerics]");
+        // The text `#[derive(Debug)]` printed before `level_cap` existed.
+        let before = "Numerics { kernel: CubicSpline, neighbours: 50.0, stepping: Block, \
+                      max_levels: 14, courant: 0.3, acceleration_factor: 0.3, \
+                      orbit_fraction: 0.005, sample_interval_years: 1.0, h_tolerance: 1e-6, \
+                      point_mass_forces: Substepped, courant_signal: Phantom }";
+        assert_eq!(format!("{n:?}"), before);
+        n.level_cap = Some(20);
+        assert!(format!("{n:?}").contains("max_levels: 14, level_cap: 20, courant"));
     }
 }

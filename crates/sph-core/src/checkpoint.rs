@@ -31,8 +31,9 @@ const MAGIC: &[u8; 8] = b"SPHAVCK1";
 /// Version 2 added the integrated bodies' state, version 3 the code digest, version 4 the
 /// time-step criterion counts, version 5 the checksum, version 6 the state of substepped
 /// point-mass forces (each particle's substep level, SPH acceleration and pull, and the
-/// substep count); files of versions 1 to 5 are still read.
-const VERSION: u32 = 6;
+/// substep count), version 7 the depth of the tick grid (which deepens by itself; before,
+/// it was always `max_levels`); files of versions 1 to 6 are still read.
+const VERSION: u32 = 7;
 
 /// The first version whose files end with a CRC-32 (IEEE) of every byte before it.
 const FIRST_CHECKSUMMED: u32 = 5;
@@ -285,7 +286,7 @@ impl<const D: usize> Simulation<D> {
         path: &Path,
         key: &CheckpointKey<'_>,
     ) -> Result<(), CheckpointError> {
-        let block = 1u64 << self.config.max_levels;
+        let block = 1u64 << self.levels;
         if !self.tick.is_multiple_of(block) {
             return Err(CheckpointError::NotSynchronised);
         }
@@ -299,6 +300,7 @@ impl<const D: usize> Simulation<D> {
         e.bytes(key.parameters.as_bytes());
         e.u64(key.code);
         e.u64(self.tick);
+        e.u32(self.levels);
         e.u32(self.refits_since_build);
         let s = &self.stats;
         e.u64(s.substeps);
@@ -452,6 +454,21 @@ impl<const D: usize> Simulation<D> {
         }
         let mut sim = (|| -> Result<Self, String> {
             let tick = d.u64()?;
+            let levels = if version >= 7 {
+                d.u32()?
+            } else {
+                config.max_levels
+            };
+            if levels < config.max_levels
+                || levels > crate::integrator::MAX_DEPTH
+                || config.level_cap.is_some_and(|cap| levels > cap)
+                || !tick.is_multiple_of(1u64 << levels)
+            {
+                return Err(format!(
+                    "a tick grid of {levels} levels at tick {tick} does not fit max_levels {} and level_cap {:?}",
+                    config.max_levels, config.level_cap
+                ));
+            }
             let refits_since_build = d.u32()?;
             let mut stats = crate::StepStats {
                 substeps: d.u64()?,
@@ -518,8 +535,8 @@ impl<const D: usize> Simulation<D> {
                 (body.position, body.velocity) = (v[0], v[1]);
                 (body.velocity_half, body.acceleration) = (v[2], v[3]);
                 body.level = d.u32()?;
-                if body.level > config.max_levels {
-                    return Err("a block level exceeds max_levels".into());
+                if body.level > levels {
+                    return Err("a block level exceeds the tick grid's depth".into());
                 }
                 body.step_start = d.u64()?;
                 bodies.push(Some(body));
@@ -545,8 +562,8 @@ impl<const D: usize> Simulation<D> {
             particles.av_multiplier = d.scalars(n)?;
             particles.neighbour_count = d.u32s(n)?;
             let level = d.u32s(n)?;
-            if level.iter().any(|&l| l > config.max_levels) {
-                return Err("a block level exceeds max_levels".into());
+            if level.iter().any(|&l| l > levels) {
+                return Err("a block level exceeds the tick grid's depth".into());
             }
             let step_start = (0..n).map(|_| d.u64()).collect::<Result<Vec<_>, _>>()?;
             let velocity_half = d.vectors(n)?;
@@ -584,9 +601,12 @@ impl<const D: usize> Simulation<D> {
                 if substep_level
                     .iter()
                     .zip(&level)
-                    .any(|(&s, &l)| s > config.max_levels || s < l)
+                    .any(|(&s, &l)| s > levels || s < l)
                 {
-                    return Err("a substep level exceeds max_levels or is below its level".into());
+                    return Err(
+                        "a substep level exceeds the tick grid's depth or is below its level"
+                            .into(),
+                    );
                 }
                 hydro_acceleration = d.vectors(n)?;
                 external_acceleration = d.vectors(n)?;
@@ -621,6 +641,7 @@ impl<const D: usize> Simulation<D> {
                 config,
                 switch,
                 tick,
+                levels,
                 level,
                 step_start,
                 velocity_half,

@@ -33,7 +33,7 @@ pub enum SphError {
     },
     /// A particle asked for a time step smaller than the deepest block level allows.
     #[error(
-        "particle {particle} needs dt = {dt:e} but the smallest block step is {dt_min:e}; raise `max_levels` or look at the particle: {state}"
+        "particle {particle} needs dt = {dt:e} but the smallest step allowed is {dt_min:e} (the block levels' `level_cap`, or the deepest tick grid exact in f64); raise or remove `level_cap`, or look at the particle: {state}"
     )]
     TimeStepTooSmall {
         particle: usize,
@@ -44,9 +44,14 @@ pub enum SphError {
     },
     /// An integrated point mass asked for a step smaller than the deepest level allows.
     #[error(
-        "integrated point mass {body} needs dt = {dt:e} but the smallest block step is {dt_min:e}; raise `max_levels` or check its orbit (a close encounter?)"
+        "integrated point mass {body} needs dt = {dt:e} but the smallest step allowed is {dt_min:e} (the block levels' `level_cap`, or the deepest tick grid exact in f64); raise or remove `level_cap`, or check its orbit (a close encounter?)"
     )]
     BodyTimeStepTooSmall { body: usize, dt: f64, dt_min: f64 },
+    /// The run has gone on so long that its tick grid no longer counts exactly in f64.
+    #[error(
+        "block {blocks} would end at 2^53 ticks or beyond (the tick grid is {levels} levels deep): the clock is no longer exact; use a longer dt_max (sample interval) or fewer levels"
+    )]
+    ClockExhausted { blocks: u64, levels: u32 },
     /// A neighbour search radius reached half the periodic box.
     #[error(
         "a neighbour search of radius {radius:e} needs a periodic box wider than twice that; the narrowest side is {side:e} (use more particles across the box or fewer neighbours)"

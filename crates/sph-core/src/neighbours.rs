@@ -480,7 +480,7 @@ impl<const D: usize> Tree<D> {
         node: &Node<D>,
         x: &Vector<D>,
         out: &mut Vec<u32>,
-        keep: impl Fn(f64, usize) -> bool,
+        keep: impl Fn(f64, f64) -> bool,
     ) {
         let start = node.start as usize;
         let count = node.end as usize - start;
@@ -494,9 +494,12 @@ impl<const D: usize> Tree<D> {
                 d2[s] = if a == 0 { d * d } else { d2[s] + d * d };
             }
         }
+        let reach_sq: &[f64; LEAF_SIZE] = self.sorted_reach_sq[start..start + LEAF_SIZE]
+            .try_into()
+            .expect("reaches are padded by a leaf");
         let mut mask = 0usize;
-        for (s, &d2) in d2.iter().enumerate() {
-            mask |= usize::from(keep(d2, start + s)) << s;
+        for s in 0..LEAF_SIZE {
+            mask |= usize::from(keep(d2[s], reach_sq[s])) << s;
         }
         mask &= (1 << count) - 1;
         let base = out.len();
@@ -686,8 +689,8 @@ impl<const D: usize> Tree<D> {
         self.walk(
             |node| 2.0 * node.h_max > radius && !Self::outside_reach(node, x),
             |_, leaf| {
-                self.push_leaf(leaf, x, out, |d2, k| {
-                    d2 >= r2_min && d2 < self.sorted_reach_sq[k]
+                self.push_leaf(leaf, x, out, |d2, reach_sq| {
+                    (d2 >= r2_min) & (d2 < reach_sq)
                 })
             },
         );
@@ -839,8 +842,10 @@ impl<const D: usize> Tree<D> {
             if 2.0 * node.h_max <= radius || Self::outside_reach(node, x) {
                 continue;
             }
-            self.push_leaf(node, x, out, |d2, k| {
-                d2 >= r2_min && d2 < self.sorted_reach_sq[k]
+            // (Both tests taken, `&` not `&&`: the leaf's eight slots are tested as one
+            // vector, with no branch on either outcome.)
+            self.push_leaf(node, x, out, |d2, reach_sq| {
+                (d2 >= r2_min) & (d2 < reach_sq)
             });
         }
     }

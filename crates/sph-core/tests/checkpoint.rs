@@ -270,7 +270,7 @@ fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     let path = dir.join("run.ckpt");
     sim.write_checkpoint(&path, &key("disc", 7)).unwrap();
     let mut bytes = std::fs::read(&path).unwrap();
-    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 6);
+    assert_eq!(u32::from_le_bytes(bytes[8..12].try_into().unwrap()), 7);
     bytes[8..12].copy_from_slice(&2u32.to_le_bytes());
     // Version 5's checksum goes too, and version 6's substep flag (0: this run puts the
     // pull in the SPH step, as every run did then) before the end marker.
@@ -284,6 +284,12 @@ fn a_checkpoint_without_a_code_digest_is_resumed_on_its_parameters() {
     let at = 8 + 4 + 4 + 8 + 8 + "disc".len();
     assert_eq!(u64::from_le_bytes(bytes[at..at + 8].try_into().unwrap()), 7);
     bytes.drain(at..at + 8);
+    // Version 7's depth of the tick grid, after the clock: the file's max_levels then.
+    assert_eq!(
+        u32::from_le_bytes(bytes[at + 8..at + 12].try_into().unwrap()),
+        10
+    );
+    bytes.drain(at + 8..at + 12);
     // And the timings (a length and 7 phase times, the untimed updates) and the 5
     // criterion counts that follow the clock (8), refits (4) and counters (3 × 8 + 8).
     let timings = at + 8 + 4 + 24 + 8;
@@ -426,4 +432,76 @@ fn a_resumed_substepped_run_is_bit_identical_to_an_uninterrupted_one() {
     );
     assert_same(&whole, &resumed);
     assert_eq!(whole.substep_levels(), resumed.substep_levels());
+}
+
+/// The tick grid deepens by itself: a run that starts two levels deep (smallest step
+/// dt_max/4, where the annulus's orbit fraction asks for dt_max/16 and less) is, to the
+/// last bit, the run that starts ten levels deep, under both integrators, and resumes from
+/// a checkpoint written after it deepened (the clock is scaled by a power of two, which
+/// leaves every time and step in f64 the same number).
+#[test]
+fn a_tick_grid_that_deepens_is_the_grid_that_started_deep() {
+    for forces in [
+        sph_core::PointMassForces::Substepped,
+        sph_core::PointMassForces::InStep,
+    ] {
+        let (p, cfg, masses) = disc();
+        let deep = SimulationConfig {
+            point_mass_forces: forces,
+            ..cfg
+        };
+        let shallow = SimulationConfig {
+            max_levels: 2,
+            ..deep.clone()
+        };
+        let new = |cfg: &SimulationConfig| {
+            Simulation::new(
+                p.clone(),
+                masses.clone(),
+                cfg.clone(),
+                Box::new(Memory::default()),
+            )
+            .unwrap()
+        };
+        let (mut started_deep, mut deepening) = (new(&deep), new(&shallow));
+        assert_eq!(started_deep.tick_grid_depth(), 10);
+        for _ in 0..4 {
+            started_deep.advance_block().unwrap();
+            deepening.advance_block().unwrap();
+        }
+        let depth = deepening.tick_grid_depth();
+        let deepest = deepening
+            .levels()
+            .iter()
+            .chain(deepening.substep_levels())
+            .copied()
+            .max()
+            .unwrap();
+        assert!(
+            depth > 2 && depth == deepest.max(2),
+            "{forces:?}: depth {depth}, deepest level {deepest}"
+        );
+        assert_same(&started_deep, &deepening);
+        let dir = std::env::temp_dir().join(format!("sph-av-deepen-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(format!("{forces:?}.ckpt"));
+        deepening
+            .write_checkpoint(&path, &key("deepening", 1))
+            .unwrap();
+        let mut resumed = Simulation::resume(
+            &path,
+            &key("deepening", 1),
+            masses.clone(),
+            shallow.clone(),
+            Box::new(Memory::default()),
+        )
+        .unwrap();
+        assert_eq!(resumed.tick_grid_depth(), depth);
+        for _ in 0..4 {
+            started_deep.advance_block().unwrap();
+            resumed.advance_block().unwrap();
+        }
+        assert_same(&started_deep, &resumed);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

@@ -386,9 +386,11 @@ fn a_falling_particle_is_accreted_with_its_mass_and_momentum() {
     }
 }
 
-/// A particle that needs a step below the deepest level stops the run with an error that
-/// names it and gives its state, so the user can see why (here: 1e-3 au from the star, whose
-/// orbit there lasts 2e-4 code units, against a smallest step of 1/4).
+/// A particle that needs a step below the deepest level allowed (`level_cap`) stops the run
+/// with an error that names it and gives its state, so the user can see why (here: 1e-3 au
+/// from the star, whose orbit there lasts 2e-4 code units, against a smallest step of 1/4).
+/// Without the cap the grid deepens to the step the particle needs (the orbit fraction
+/// 1/200 of 2e-4: level 20).
 #[test]
 fn a_too_small_time_step_names_the_particle_and_its_state() {
     // A 6 × 6 patch of particles (spacing 2e-5) about (1e-3, 0), on circular velocities.
@@ -409,8 +411,23 @@ fn a_too_small_time_step_names_the_particle_and_its_state() {
         beta: 0.0,
         dt_max: 1.0,
         max_levels: 2,
+        level_cap: Some(2),
         ..Default::default()
     };
+    let uncapped = SimulationConfig {
+        level_cap: None,
+        ..cfg.clone()
+    };
+    let sim = Simulation::new(
+        p.clone(),
+        vec![PointMass::star(1.0)],
+        uncapped,
+        Box::new(NoSwitch),
+    )
+    .expect("the grid deepens");
+    let orbit = 2.0 * std::f64::consts::PI * 9.5131e-4_f64.powf(1.5);
+    let level = (200.0 / orbit).log2().ceil() as u32;
+    assert_eq!(sim.tick_grid_depth(), level, "orbit {orbit:.3e}");
     let err = Simulation::new(p, vec![PointMass::star(1.0)], cfg, Box::new(NoSwitch))
         .err()
         .expect("the step is far too small");

@@ -1,8 +1,12 @@
 //! Kick-drift-kick leapfrog with individual block time steps.
 //!
 //! Time is counted in integer ticks; a particle on level l takes steps of
-//! Δt_l = dt_max / 2^l = 2^(L−l) ticks (L = `max_levels`), always aligned so that
-//! all particles are synchronised at every multiple of dt_max. One call of
+//! Δt_l = dt_max / 2^l = 2^(L−l) ticks, always aligned so that all particles are
+//! synchronised at every multiple of dt_max. L, the depth of the tick grid, starts at
+//! `max_levels` and deepens by itself when a particle needs a shorter step than dt_max/2^L
+//! (up to `level_cap`, if set): every tick count is then multiplied by the same power of
+//! two, which leaves every time and step in f64 the same number to the last bit, so a run
+//! that deepens is the run that started deep enough. One call of
 //! [`Simulation::advance_block`] advances the whole system by dt_max.
 //!
 //! A particle's step from t₀ to t₀ + Δt:
@@ -105,8 +109,13 @@ pub struct SimulationConfig {
     pub orbit_fraction: f64,
     /// Longest step, and the synchronisation interval (code units).
     pub dt_max: f64,
-    /// Number of block levels below dt_max (the step range is 2^max_levels).
+    /// Block levels below dt_max that the tick grid starts with (the smallest step is
+    /// dt_max / 2^max_levels until a particle needs a shorter one; the grid then deepens).
     pub max_levels: u32,
+    /// The deepest level a particle may take: a step shorter than dt_max / 2^level_cap
+    /// stops the run with an error. `None`: as deep as the tick grid stays exact (times
+    /// are integer ticks converted to f64, exact below 2^53 ticks).
+    pub level_cap: Option<u32>,
     pub stepping: TimeStepping,
     /// Where the point masses' pull is integrated: in the SPH step or in substeps of it.
     pub point_mass_forces: PointMassForces,
@@ -141,6 +150,7 @@ impl Default for SimulationConfig {
             orbit_fraction: 1.0 / 200.0,
             dt_max: 1.0,
             max_levels: 16,
+            level_cap: None,
             stepping: TimeStepping::Block,
             point_mass_forces: PointMassForces::Substepped,
             courant_signal: CourantSignal::Phantom,
@@ -178,11 +188,23 @@ impl SimulationConfig {
         check_range("dt_max", self.dt_max, self.dt_max > 0.0, "(0, ∞)")?;
         let l = self.max_levels as f64;
         check_range("max_levels", l, (0.0..=40.0).contains(&l), "[0, 40]")?;
+        if let Some(cap) = self.level_cap {
+            let c = cap as f64;
+            check_range(
+                "level_cap",
+                c,
+                c >= l && cap <= MAX_DEPTH,
+                "[max_levels, 52]",
+            )?;
+        }
         let t = self.h_tolerance;
         check_range("h_tolerance", t, t > 0.0 && t < 0.1, "(0, 0.1)")?;
         self.sound_speed.validate()
     }
 }
+
+/// The deepest tick grid: 2^52 ticks per dt_max, so that one block's ticks are exact in f64.
+pub(crate) const MAX_DEPTH: u32 = 52;
 
 /// The domain a configuration asks for, checked against the dimension.
 pub(crate) fn domain_of<const D: usize>(config: &SimulationConfig) -> Result<Domain<D>, SphError> {
@@ -209,6 +231,8 @@ pub struct Simulation<const D: usize> {
     pub(crate) config: SimulationConfig,
     pub(crate) switch: Box<dyn ViscositySwitch<D>>,
     pub(crate) tick: u64,
+    /// The depth L of the tick grid: dt_max is 2^L ticks (see the module's notes).
+    pub(crate) levels: u32,
     pub(crate) level: Vec<u32>,
     pub(crate) step_start: Vec<u64>,
     pub(crate) velocity_half: Vec<Vector<D>>,
@@ -259,6 +283,7 @@ impl<const D: usize> Simulation<D> {
         }
         let n = particles.len();
         switch.init(n);
+        let levels = config.max_levels;
         let mut sim = Self {
             velocity_half: particles.velocity.clone(),
             predicted: particles.velocity.clone(),
@@ -267,6 +292,7 @@ impl<const D: usize> Simulation<D> {
             config,
             switch,
             tick: 0,
+            levels,
             level: vec![0; n],
             step_start: vec![0; n],
             neighbours: vec![Vec::new(); n],
@@ -303,6 +329,11 @@ impl<const D: usize> Simulation<D> {
             sim.open_body_kick(k);
         }
         Ok(sim)
+    }
+
+    /// The depth of the tick grid now: the smallest step is dt_max / 2^depth.
+    pub fn tick_grid_depth(&self) -> u32 {
+        self.levels
     }
 
     /// Current time (code units).
@@ -382,8 +413,11 @@ impl<const D: usize> Simulation<D> {
         if self.config.point_mass_forces == PointMassForces::Substepped {
             return self.advance_block_substepped(observe);
         }
-        let end = self.tick + self.step_ticks(0);
-        while self.tick < end {
+        // The block's end, counted in blocks: the grid may deepen within it.
+        let block = self.tick / self.step_ticks(0) + 1;
+        self.check_clock(block)?;
+        while self.tick < block * self.step_ticks(0) {
+            let end = block * self.step_ticks(0);
             let clock = std::time::Instant::now();
             // The next substep ends where the earliest particle's step ends. (On the block
             // grid that is the deepest level's step, unless accretion just removed the only
@@ -437,7 +471,7 @@ impl<const D: usize> Simulation<D> {
             self.assign_body_levels(&bodies, &body_dt, false)?;
             self.assign_levels(&active, &new_dt, false)?;
             for &i in &active {
-                self.step_start[i as usize] = tick;
+                self.step_start[i as usize] = self.tick;
                 self.open_kick(i as usize);
             }
             for &k in &bodies {

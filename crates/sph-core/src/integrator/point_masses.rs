@@ -100,16 +100,13 @@ impl<const D: usize> Simulation<D> {
         dt: &[f64],
         initial: bool,
     ) -> Result<(), SphError> {
-        let max_l = self.config.max_levels;
-        let dt_min = self.config.dt_max / (1u64 << max_l) as f64;
         for (&k, &want) in which.iter().zip(dt) {
-            if want < dt_min {
-                return Err(SphError::BodyTimeStepTooSmall {
+            self.deepen_for(want)
+                .map_err(|dt_min| SphError::BodyTimeStepTooSmall {
                     body: k,
                     dt: want,
                     dt_min,
-                });
-            }
+                })?;
             let current = self.bodies[k].as_ref().expect("integrated").level;
             let l = self.level_for(want, current, initial);
             let tick = self.tick;

@@ -42,19 +42,80 @@ pub(super) fn desired_step<const D: usize>(
 
 impl<const D: usize> Simulation<D> {
     pub(super) fn tick_length(&self) -> f64 {
-        self.config.dt_max / (1u64 << self.config.max_levels) as f64
+        self.config.dt_max / (1u64 << self.levels) as f64
     }
 
     pub(super) fn step_ticks(&self, level: u32) -> u64 {
-        1u64 << (self.config.max_levels - level)
+        1u64 << (self.levels - level)
+    }
+
+    /// The deepest level the run may take: `level_cap`, else the deepest grid whose
+    /// current block still ends below 2^53 ticks (so that every tick is exact in f64).
+    fn deepest_allowed(&self) -> u32 {
+        if let Some(cap) = self.config.level_cap {
+            return cap;
+        }
+        let blocks = self.tick / self.step_ticks(0) + 1;
+        let mut depth = self.levels;
+        while depth < super::MAX_DEPTH
+            && blocks
+                .checked_mul(1u64 << (depth + 1))
+                .is_some_and(|end| end < 1u64 << 53)
+        {
+            depth += 1;
+        }
+        depth
+    }
+
+    /// Deepens the tick grid, if it must, so that its smallest step is not above `want`:
+    /// every tick count (the clock, each particle's and body's step start) is multiplied
+    /// by 2^k, which leaves every time and step length the same f64 (a power-of-two
+    /// scaling of both factors of tick × dt_max / 2^L commutes with rounding). Returns the
+    /// smallest step allowed if `want` is below it.
+    pub(super) fn deepen_for(&mut self, want: f64) -> Result<(), f64> {
+        let dt_max = self.config.dt_max;
+        if !(want < self.tick_length()) {
+            return Ok(());
+        }
+        let deepest = self.deepest_allowed();
+        let need = (dt_max / want).log2().ceil().max(0.0) as u32;
+        // (The ceiling of the logarithm may fall one short where dt_max/want is a power of
+        // two within rounding; the loop below settles it on the tick lengths themselves.)
+        let mut to = need.max(self.levels).min(deepest);
+        while to < deepest && dt_max / (1u64 << to) as f64 > want {
+            to += 1;
+        }
+        let dt_min = dt_max / (1u64 << to) as f64;
+        if want < dt_min {
+            return Err(dt_min);
+        }
+        let k = to - self.levels;
+        self.tick <<= k;
+        self.step_start.iter_mut().for_each(|s| *s <<= k);
+        for b in self.bodies.iter_mut().flatten() {
+            b.step_start <<= k;
+        }
+        self.levels = to;
+        Ok(())
+    }
+
+    /// Refuses to start block `block` (1-based) if its end would be 2^53 ticks or more,
+    /// where ticks stop being exact in f64.
+    pub(super) fn check_clock(&self, block: u64) -> Result<(), SphError> {
+        match block.checked_mul(self.step_ticks(0)) {
+            Some(end) if end < 1u64 << 53 => Ok(()),
+            _ => Err(SphError::ClockExhausted {
+                blocks: block,
+                levels: self.levels,
+            }),
+        }
     }
 
     /// The block level for a desired step `want` of something now on level `current`: the
     /// smallest l with dt_max / 2^l <= want (at most max_levels), and, after the first
     /// step, a larger step only where the clock is aligned to it.
     pub(super) fn level_for(&self, want: f64, current: u32, initial: bool) -> u32 {
-        let mut l =
-            ((self.config.dt_max / want).log2().ceil().max(0.0) as u32).min(self.config.max_levels);
+        let mut l = ((self.config.dt_max / want).log2().ceil().max(0.0) as u32).min(self.levels);
         if !initial {
             while l < current && !self.tick.is_multiple_of(self.step_ticks(l)) {
                 l += 1;
@@ -70,15 +131,13 @@ impl<const D: usize> Simulation<D> {
         dt: &[f64],
         initial: bool,
     ) -> Result<(), SphError> {
-        let max_l = self.config.max_levels;
-        let dt_min = self.config.dt_max / (1u64 << max_l) as f64;
         // Each particle's level without the limits (alignment, global steps), to count
         // the steps they shortened.
         let mut natural = Vec::with_capacity(active.len());
         for (k, &i) in active.iter().enumerate() {
             let i = i as usize;
             let want = dt[k];
-            if want < dt_min {
+            if let Err(dt_min) = self.deepen_for(want) {
                 let p = &self.particles;
                 return Err(SphError::TimeStepTooSmall {
                     particle: i,

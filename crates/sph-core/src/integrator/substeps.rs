@@ -75,8 +75,11 @@ impl<const D: usize> Simulation<D> {
         observe: &mut dyn FnMut(&Self, &[u32]),
     ) -> Result<(), SphError> {
         debug_assert_eq!(self.config.point_mass_forces, PointMassForces::Substepped);
-        let end = self.tick + self.step_ticks(0);
-        while self.tick < end {
+        // The block's end, counted in blocks: the grid may deepen within it.
+        let block = self.tick / self.step_ticks(0) + 1;
+        self.check_clock(block)?;
+        while self.tick < block * self.step_ticks(0) {
+            let end = block * self.step_ticks(0);
             let clock = std::time::Instant::now();
             // The next event: the end of the shortest substep (substeps are powers of two
             // aligned to their own length, so the shortest ends first) or of a body's step.
@@ -151,9 +154,11 @@ impl<const D: usize> Simulation<D> {
             self.assign_substep_levels(&active, &steps.substep, true)?;
             self.assign_substep_levels(&between, &between_substep, false)?;
             for &i in &active {
-                self.step_start[i as usize] = tick;
+                self.step_start[i as usize] = self.tick;
                 self.open_substepped_step(i as usize);
             }
+            // (The grid may have deepened in the assignments: the tick length is read again.)
+            let tl = self.tick_length();
             for &i in &between {
                 let i = i as usize;
                 let half_sub = 0.5 * self.substep_ticks(i) as f64 * tl;
@@ -277,11 +282,10 @@ impl<const D: usize> Simulation<D> {
         want: &[f64],
         step_start: bool,
     ) -> Result<(), SphError> {
-        let dt_min = self.tick_length();
         for (&i, &dt) in which.iter().zip(want) {
             let i = i as usize;
-            if dt < dt_min {
-                return Err(SphError::TimeStepTooSmall {
+            self.deepen_for(dt)
+                .map_err(|dt_min| SphError::TimeStepTooSmall {
                     particle: i,
                     dt,
                     dt_min,
@@ -290,8 +294,7 @@ impl<const D: usize> Simulation<D> {
                         self.particles.id[i],
                         self.particles.position[i].norm()
                     ),
-                });
-            }
+                })?;
             let l = self.level_for(dt, self.substep_level[i], step_start);
             // (After `assign_levels`, so in global stepping too the substep is not longer
             // than the SPH step every particle then shares.)
