@@ -74,7 +74,7 @@ impl<const D: usize> Simulation<D> {
     /// smallest step allowed if `want` is below it.
     pub(super) fn deepen_for(&mut self, want: f64) -> Result<(), f64> {
         let dt_max = self.config.dt_max;
-        if !(want < self.tick_length()) {
+        if want >= self.tick_length() || want.is_nan() {
             return Ok(());
         }
         let deepest = self.deepest_allowed();
