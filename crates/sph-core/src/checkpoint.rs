@@ -148,11 +148,27 @@ pub fn engine_digest<const D: usize>(
         },
         accretion_radius: 0.0,
     };
-    let mut sim = Simulation::new(particles, vec![centre], config, switch)?;
+    // A switch may make this small run fail (CD10 with α = 1e-3 lets the gas fall through
+    // the body almost without AV until a particle needs a step below the deepest level): it
+    // then fails at the same step under the same arithmetic, so the state it reached and the
+    // error's text fingerprint the arithmetic as well as a finished run would.
+    let mut sim = match Simulation::new(particles, vec![centre], config, switch) {
+        Ok(sim) => sim,
+        Err(e) => return Ok(text_digest(&e.to_string())),
+    };
     for _ in 0..2 {
-        sim.advance_block()?;
+        if let Err(e) = sim.advance_block() {
+            return Ok(state_digest(&sim) ^ text_digest(&e.to_string()));
+        }
     }
     Ok(state_digest(&sim))
+}
+
+/// FNV-1a of a text's bytes.
+fn text_digest(text: &str) -> u64 {
+    text.bytes().fold(0xcbf2_9ce4_8422_2325, |hash, byte| {
+        (hash ^ byte as u64).wrapping_mul(0x0100_0000_01b3)
+    })
 }
 
 /// Why a checkpoint could not be written or read.

@@ -33,7 +33,7 @@ pub enum SphError {
     },
     /// A particle asked for a time step smaller than the deepest block level allows.
     #[error(
-        "particle {particle} needs dt = {dt:e} but the smallest step allowed is {dt_min:e} (the block levels' `level_cap`, or the deepest tick grid exact in f64); raise or remove `level_cap`, or look at the particle: {state}"
+        "particle {particle} needs dt = {dt:e} but the smallest step allowed is {dt_min:e} (dt_max / 2^level_cap: `level_cap` is 30 unless set, at most 52); raise `level_cap` or look at the particle: {state}"
     )]
     TimeStepTooSmall {
         particle: usize,
@@ -44,7 +44,7 @@ pub enum SphError {
     },
     /// An integrated point mass asked for a step smaller than the deepest level allows.
     #[error(
-        "integrated point mass {body} needs dt = {dt:e} but the smallest step allowed is {dt_min:e} (the block levels' `level_cap`, or the deepest tick grid exact in f64); raise or remove `level_cap`, or check its orbit (a close encounter?)"
+        "integrated point mass {body} needs dt = {dt:e} but the smallest step allowed is {dt_min:e} (dt_max / 2^level_cap: `level_cap` is 30 unless set, at most 52); raise `level_cap` or check its orbit (a close encounter?)"
     )]
     BodyTimeStepTooSmall { body: usize, dt: f64, dt_min: f64 },
     /// The run has gone on so long that its tick grid no longer counts exactly in f64.

@@ -123,6 +123,70 @@ fn build_into<const D: usize>(
     }
 }
 
+/// Refits the subtree whose nodes are `nodes` (its root first, in the depth-first layout of
+/// [`build_into`]) over the slots of `order`, whose positions go to `axes` and whose
+/// recorded smoothing lengths are `h`: each leaf's box and reach box from its particles,
+/// each inner node's from its children's; the halves of a subtree over at least
+/// `PARALLEL_BUILD_MIN` particles on two threads.
+fn refit_into<const D: usize>(
+    nodes: &mut [Node<D>],
+    axes: [&mut [f64]; D],
+    order: &[u32],
+    h: &[f64],
+    position: &[Vector<D>],
+) {
+    let (head, children) = nodes.split_at_mut(1);
+    let node = &mut head[0];
+    if node.left == 0 {
+        let mut axes = axes;
+        let mut lo = Vector::<D>::repeat(f64::INFINITY);
+        let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
+        let mut rlo = lo;
+        let mut rhi = hi;
+        let mut h_max: f64 = 0.0;
+        for (k, &p) in order.iter().enumerate() {
+            let x = position[p as usize];
+            for (a, axis) in axes.iter_mut().enumerate() {
+                axis[k] = x[a];
+            }
+            lo = lo.inf(&x);
+            hi = hi.sup(&x);
+            let r = Vector::<D>::repeat(2.0 * h[k]);
+            rlo = rlo.inf(&(x - r));
+            rhi = rhi.sup(&(x + r));
+            h_max = h_max.max(h[k]);
+        }
+        (node.lo, node.hi, node.reach_lo, node.reach_hi, node.h_max) = (lo, hi, rlo, rhi, h_max);
+        return;
+    }
+    let left_size = (node.right - node.left) as usize;
+    let (left_nodes, right_nodes) = children.split_at_mut(left_size);
+    // The left child's slots come first (its particle count is its own: accretion may have
+    // taken some since the build).
+    let mid = (left_nodes[0].end - left_nodes[0].start) as usize;
+    let mut left_axes: [&mut [f64]; D] = std::array::from_fn(|_| Default::default());
+    let mut right_axes: [&mut [f64]; D] = std::array::from_fn(|_| Default::default());
+    for (a, axis) in axes.into_iter().enumerate() {
+        (left_axes[a], right_axes[a]) = axis.split_at_mut(mid);
+    }
+    let (left_order, right_order) = order.split_at(mid);
+    let (left_h, right_h) = h.split_at(mid);
+    let left = || refit_into(left_nodes, left_axes, left_order, left_h, position);
+    let right = || refit_into(right_nodes, right_axes, right_order, right_h, position);
+    if order.len() >= PARALLEL_BUILD_MIN {
+        rayon::join(left, right);
+    } else {
+        left();
+        right();
+    }
+    let (a, b) = (&left_nodes[0], &right_nodes[0]);
+    node.lo = a.lo.inf(&b.lo);
+    node.hi = a.hi.sup(&b.hi);
+    node.h_max = a.h_max.max(b.h_max);
+    node.reach_lo = a.reach_lo.inf(&b.reach_lo);
+    node.reach_hi = a.reach_hi.sup(&b.reach_hi);
+}
+
 /// Appends to every particle's list (`lists[i]` is particle i's, holding its sifted gather)
 /// the particles j with R_i ≤ |r_ij| < 2h_j, R_i being the radius of i's gather: what
 /// [`Tree::reaching_beyond`] returns, in the same order (by tree slot), found from the
@@ -304,9 +368,9 @@ pub struct Tree<const D: usize> {
     leaf_of: Vec<u32>,
     /// Each particle's slot (indexed by particle): the inverse of `order`.
     slot_of: Vec<u32>,
-    /// Set by [`Tree::refit_positions`]: h_max and the reach boxes are those of the last
-    /// [`Tree::refresh_h_max`], not of the current positions (debug builds check it).
-    reach_stale: bool,
+    /// Each node's parent (the root's is itself), for raising h_max and the reach boxes
+    /// from a leaf up ([`Tree::raise_smoothing_lengths`]).
+    parent: Vec<u32>,
 }
 
 impl<const D: usize> Default for Tree<D> {
@@ -320,7 +384,7 @@ impl<const D: usize> Default for Tree<D> {
             sorted_reach_sq: Vec::new(),
             leaf_of: Vec::new(),
             slot_of: Vec::new(),
-            reach_stale: false,
+            parent: Vec::new(),
         }
     }
 }
@@ -367,7 +431,12 @@ impl<const D: usize> Tree<D> {
             self.slot_of[p as usize] = k as u32;
         }
         self.leaf_of = vec![0; self.order.len()];
+        self.parent = vec![0; self.nodes.len()];
         for (id, node) in self.nodes.iter().enumerate() {
+            if node.left != 0 {
+                self.parent[node.left as usize] = id as u32;
+                self.parent[node.right as usize] = id as u32;
+            }
             if node.left == 0 {
                 for k in node.start as usize..node.end as usize {
                     self.leaf_of[self.order[k] as usize] = id as u32;
@@ -387,37 +456,37 @@ impl<const D: usize> Tree<D> {
     /// its particles); only the tree's quality decays as particles move, so the caller
     /// rebuilds it from time to time.
     pub fn refit(&mut self, position: &[Vector<D>], smoothing_length: &[f64]) {
+        self.record_smoothing_lengths(smoothing_length);
         self.refit_positions(position);
-        self.refresh_h_max(smoothing_length);
     }
 
-    /// The first half of [`Tree::refit`]: the bounding boxes from the current positions,
-    /// for gathers; h_max and the reach boxes are left stale until
-    /// [`Tree::refresh_h_max`], which a step calls anyway once the new smoothing lengths
-    /// are known (so that they are computed once per step, not twice).
+    /// [`Tree::refit`] with the smoothing lengths on record (those of the last build,
+    /// refresh or raise): the positions copied in tree order, every bounding box, and every
+    /// h_max and reach box (of the balls of radius 2h_j about the new positions), in one
+    /// pass over the leaves, the two halves of a large node on two threads (each node's
+    /// boxes are minima and maxima, exact in any order, so the tree is the same whatever the
+    /// thread count). A step calls [`Tree::raise_smoothing_lengths`] after its density solve.
     pub fn refit_positions(&mut self, position: &[Vector<D>]) {
-        self.copy_positions(position);
-        for k in (0..self.nodes.len()).rev() {
-            let (left, right) = (self.nodes[k].left as usize, self.nodes[k].right as usize);
-            let (lo, hi) = if left == 0 {
-                let node = &self.nodes[k];
-                let mut lo = Vector::<D>::repeat(f64::INFINITY);
-                let mut hi = Vector::<D>::repeat(f64::NEG_INFINITY);
-                for k in node.start as usize..node.end as usize {
-                    let x = &self.sorted_position(k);
-                    lo = lo.inf(x);
-                    hi = hi.sup(x);
-                }
-                (lo, hi)
-            } else {
-                let (a, b) = (&self.nodes[left], &self.nodes[right]);
-                (a.lo.inf(&b.lo), a.hi.sup(&b.hi))
-            };
-            let node = &mut self.nodes[k];
-            node.lo = lo;
-            node.hi = hi;
+        let n = self.order.len();
+        if self.nodes.is_empty() {
+            return;
         }
-        self.reach_stale = true;
+        for axis in &mut self.sorted_axes {
+            // (Sized, with the padding, on the first refit of a tree from its topology.)
+            axis.resize(n, 0.0);
+            axis.extend([f64::INFINITY; LEAF_SIZE]);
+        }
+        let axes: [&mut [f64]; D] = {
+            let mut it = self.sorted_axes.iter_mut();
+            std::array::from_fn(|_| &mut it.next().expect("D axes")[..n])
+        };
+        refit_into(
+            &mut self.nodes,
+            axes,
+            &self.order,
+            &self.sorted_h[..n],
+            position,
+        );
     }
 
     /// Copies `position` in tree order into `sorted_axes`.
@@ -465,7 +534,6 @@ impl<const D: usize> Tree<D> {
             node.reach_lo = rlo;
             node.reach_hi = rhi;
         }
-        self.reach_stale = false;
     }
 
     /// Appends, in slot order, the particles of leaf `node` for which `keep(d2, slot)`
@@ -637,8 +705,15 @@ impl<const D: usize> Tree<D> {
     }
 
     /// Recomputes every node's largest smoothing length and reach box after the smoothing
-    /// lengths changed.
+    /// lengths changed (every one of them, or most: see [`Tree::raise_smoothing_lengths`]
+    /// for a few).
     pub fn refresh_h_max(&mut self, smoothing_length: &[f64]) {
+        self.record_smoothing_lengths(smoothing_length);
+        self.refresh_reach();
+    }
+
+    /// Takes `smoothing_length` into `sorted_h` and `sorted_reach_sq` (tree order).
+    fn record_smoothing_lengths(&mut self, smoothing_length: &[f64]) {
         self.sorted_h.clear();
         self.sorted_h
             .extend(self.order.iter().map(|&p| smoothing_length[p as usize]));
@@ -648,7 +723,44 @@ impl<const D: usize> Tree<D> {
             reach * reach
         }));
         self.sorted_reach_sq.extend([0.0; LEAF_SIZE]);
-        self.refresh_reach();
+    }
+
+    /// Records the new smoothing lengths of the particles `which` (the others' are
+    /// unchanged) and widens h_max and the reach boxes from their leaves up to the root
+    /// where the new h needs it: work in proportion to the particles that changed, not to
+    /// N. A box is not narrowed where an h shrank, so it may bound the supports loosely
+    /// until the next refit or refresh; every query opens nodes on these bounds only and
+    /// tests each particle on its own (2h_j)², so what it finds, and in what order, is the
+    /// same as with exact boxes.
+    pub fn raise_smoothing_lengths(&mut self, which: &[u32], smoothing_length: &[f64]) {
+        for &p in which {
+            let p = p as usize;
+            let k = self.slot_of[p] as usize;
+            let h = smoothing_length[p];
+            let reach = 2.0 * h;
+            self.sorted_h[k] = h;
+            self.sorted_reach_sq[k] = reach * reach;
+            let x = self.sorted_position(k);
+            let r = Vector::<D>::repeat(reach);
+            let (lo, hi) = (x - r, x + r);
+            let mut id = self.leaf_of[p] as usize;
+            loop {
+                let node = &mut self.nodes[id];
+                let inside = h <= node.h_max
+                    && (0..D).all(|a| lo[a] >= node.reach_lo[a] && hi[a] <= node.reach_hi[a]);
+                if inside {
+                    // Its ancestors' boxes hold this node's.
+                    break;
+                }
+                node.h_max = node.h_max.max(h);
+                node.reach_lo = node.reach_lo.inf(&lo);
+                node.reach_hi = node.reach_hi.sup(&hi);
+                if id == 0 {
+                    break;
+                }
+                id = self.parent[id] as usize;
+            }
+        }
     }
 
     fn box_distance_sq(node: &Node<D>, x: &Vector<D>) -> f64 {
@@ -662,10 +774,6 @@ impl<const D: usize> Tree<D> {
 
     /// The largest smoothing length in the tree (as of the last refresh); 0 if empty.
     pub fn h_max(&self) -> f64 {
-        debug_assert!(
-            !self.reach_stale,
-            "h_max read between refit_positions and refresh_h_max"
-        );
         self.nodes.first().map_or(0.0, |n| n.h_max)
     }
 
@@ -684,7 +792,6 @@ impl<const D: usize> Tree<D> {
     /// gather of radius R that still reach x with their own support. Only nodes holding an
     /// h_j > R/2 are opened, so in a smooth h field the walk ends almost at once.
     pub fn reaching_beyond(&self, x: &Vector<D>, radius: f64, out: &mut Vec<u32>) {
-        debug_assert!(!self.reach_stale, "reach boxes read before refresh_h_max");
         let r2_min = radius * radius;
         self.walk(
             |node| 2.0 * node.h_max > radius && !Self::outside_reach(node, x),
@@ -726,7 +833,6 @@ impl<const D: usize> Tree<D> {
         radius: f64,
         leaves: &mut Vec<u32>,
     ) {
-        debug_assert!(!self.reach_stale, "reach boxes read before refresh_h_max");
         self.walk_leaves(leaves, |node| {
             2.0 * node.h_max > radius
                 && (0..D).all(|a| hi[a] >= node.reach_lo[a] && lo[a] <= node.reach_hi[a])

@@ -505,3 +505,35 @@ fn a_tick_grid_that_deepens_is_the_grid_that_started_deep() {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
+
+/// A switch that blows the digest's small run up (here: a multiplier of 1e6 from the second
+/// step on, so that the AV flings the gas until a step falls below the deepest level) still
+/// gives a digest, the same one each time and on any thread count, and not the digest of a
+/// switch that lets the run finish: a run's switch can never stop the run before it starts.
+#[test]
+fn a_switch_that_makes_the_digest_run_fail_still_gets_a_digest() {
+    #[derive(Default)]
+    struct Runaway(usize);
+    impl ViscositySwitch<2> for Runaway {
+        fn name(&self) -> &str {
+            "runaway"
+        }
+        fn update(&mut self, _: &SwitchContext<'_, 2>, active: &[u32], _: &[f64]) -> Vec<f64> {
+            self.0 += 1;
+            vec![if self.0 > 1 { 1e6 } else { 1.0 }; active.len()]
+        }
+    }
+    let run = SimulationConfig::default();
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| engine_digest::<2>(&run, Box::new(Runaway::default())))
+            .expect("a digest, not an error")
+    };
+    let (one, two) = (on(1), on(2));
+    assert_eq!(one, two);
+    let finishing = engine_digest::<2>(&run, Box::new(sph_core::switch::NoSwitch)).unwrap();
+    assert_ne!(one, finishing);
+}

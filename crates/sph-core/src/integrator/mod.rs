@@ -113,8 +113,9 @@ pub struct SimulationConfig {
     /// dt_max / 2^max_levels until a particle needs a shorter one; the grid then deepens).
     pub max_levels: u32,
     /// The deepest level a particle may take: a step shorter than dt_max / 2^level_cap
-    /// stops the run with an error. `None`: as deep as the tick grid stays exact (times
-    /// are integer ticks converted to f64, exact below 2^53 ticks).
+    /// stops the run with an error. `None`: [`DEFAULT_LEVEL_CAP`] (or `max_levels` where
+    /// that is deeper). Either way no deeper than the tick grid stays exact (times are
+    /// integer ticks converted to f64, exact below 2^53 ticks).
     pub level_cap: Option<u32>,
     pub stepping: TimeStepping,
     /// Where the point masses' pull is integrated: in the SPH step or in substeps of it.
@@ -205,6 +206,10 @@ impl SimulationConfig {
 
 /// The deepest tick grid: 2^52 ticks per dt_max, so that one block's ticks are exact in f64.
 pub(crate) const MAX_DEPTH: u32 = 52;
+
+/// The deepest level without a `level_cap`: 30 levels below dt_max, the span of Phantom's
+/// individual steps (a step of 1e-9 dt_max is a particle in trouble, not a step to take).
+pub const DEFAULT_LEVEL_CAP: u32 = 30;
 
 /// The domain a configuration asks for, checked against the dimension.
 pub(crate) fn domain_of<const D: usize>(config: &SimulationConfig) -> Result<Domain<D>, SphError> {

@@ -49,15 +49,18 @@ impl<const D: usize> Simulation<D> {
         1u64 << (self.levels - level)
     }
 
-    /// The deepest level the run may take: `level_cap`, else the deepest grid whose
-    /// current block still ends below 2^53 ticks (so that every tick is exact in f64).
+    /// The deepest level the run may take: `level_cap` (by default
+    /// [`super::DEFAULT_LEVEL_CAP`], or `max_levels` if that is deeper), and no deeper than
+    /// the grid whose current block still ends below 2^53 ticks (so that every tick is
+    /// exact in f64).
     fn deepest_allowed(&self) -> u32 {
-        if let Some(cap) = self.config.level_cap {
-            return cap;
-        }
+        let cap = self
+            .config
+            .level_cap
+            .unwrap_or(super::DEFAULT_LEVEL_CAP.max(self.config.max_levels));
         let blocks = self.tick / self.step_ticks(0) + 1;
         let mut depth = self.levels;
-        while depth < super::MAX_DEPTH
+        while depth < cap
             && blocks
                 .checked_mul(1u64 << (depth + 1))
                 .is_some_and(|end| end < 1u64 << 53)

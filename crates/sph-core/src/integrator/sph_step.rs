@@ -248,7 +248,7 @@ impl<const D: usize> Simulation<D> {
     /// between refits it to the drifted positions (see `Tree::refit`). (Rebuilding also
     /// whenever an eighth or more of the particles were active cost 4 % of the 2D bench and
     /// 5 % of the 3D one, and made no query measurably faster.) The reach boxes follow the
-    /// new h after the density solve (`refresh_h_max`).
+    /// new h after the density solve (`Tree::raise_smoothing_lengths`).
     fn update_tree(&mut self) {
         let rebuild = self.tree.is_empty()
             || self.tick.is_multiple_of(self.step_ticks(0))
@@ -370,7 +370,14 @@ impl<const D: usize> Simulation<D> {
                 self.pair_factors[i].sound_speed = c;
             }
         }
-        self.tree.refresh_h_max(&self.particles.smoothing_length);
+        // The tree's h_max and reach boxes follow the new h: raised from the leaves of the
+        // few that changed, recomputed when many did (the same neighbours either way).
+        if active.len() >= self.particles.len() / 8 {
+            self.tree.refresh_h_max(&self.particles.smoothing_length);
+        } else {
+            self.tree
+                .raise_smoothing_lengths(active, &self.particles.smoothing_length);
+        }
         Ok((lists, states, groups))
     }
 
