@@ -98,17 +98,7 @@ impl<const D: usize> Simulation<D> {
             let tl = self.tick_length();
             // The particles whose substep ends now, and among them those whose SPH step
             // does (`active`): the rest are `between` SPH steps.
-            let (mut active, mut between) = (Vec::new(), Vec::new());
-            for i in 0..self.particles.len() {
-                let into = tick - self.step_start[i];
-                if into.is_multiple_of(self.substep_ticks(i)) {
-                    if into == self.step_ticks(self.level[i]) {
-                        active.push(i as u32);
-                    } else {
-                        between.push(i as u32);
-                    }
-                }
-            }
+            let (active, between) = self.substeps_ending_at(tick);
             self.stats.point_mass_substeps += (active.len() + between.len()) as u64;
             if !active.is_empty() {
                 // (Only the SPH sums read the predicted velocities.)
@@ -173,6 +163,41 @@ impl<const D: usize> Simulation<D> {
         Ok(())
     }
 
+    /// The particles whose substep ends at `tick`, and among them (`active`) those whose SPH
+    /// step does; the rest are between SPH steps. Both in increasing index, found in runs
+    /// of particles on the threads and joined in order. (Step lengths are powers of two of
+    /// ticks, so "a multiple of the substep" is a mask, not a division: the scan was the
+    /// one serial pass over every particle in a substep.)
+    fn substeps_ending_at(&self, tick: u64) -> (Vec<u32>, Vec<u32>) {
+        const PARTICLES_PER_TASK: usize = 8192;
+        let (levels, start, sub) = (&self.level, &self.step_start, &self.substep_level);
+        let runs: Vec<(Vec<u32>, Vec<u32>)> = (0..self.particles.len())
+            .into_par_iter()
+            .step_by(PARTICLES_PER_TASK)
+            .map(|first| {
+                let (mut active, mut between) = (Vec::new(), Vec::new());
+                let last = (first + PARTICLES_PER_TASK).min(levels.len());
+                for i in first..last {
+                    let into = tick - start[i];
+                    if into & (self.step_ticks(sub[i]) - 1) == 0 {
+                        if into == self.step_ticks(levels[i]) {
+                            active.push(i as u32);
+                        } else {
+                            between.push(i as u32);
+                        }
+                    }
+                }
+                (active, between)
+            })
+            .collect();
+        let (mut active, mut between) = (Vec::new(), Vec::new());
+        for (a, b) in runs {
+            active.extend_from_slice(&a);
+            between.extend_from_slice(&b);
+        }
+        (active, between)
+    }
+
     /// Every particle's velocity now, for the neighbour sums: the velocity it drifts with,
     /// less the parts of its two opening kicks not yet due,
     /// v = v_drift + a_SPH (t − t_mid) + a_pm (t − t_mid,sub), where t_mid is the middle of
@@ -186,7 +211,8 @@ impl<const D: usize> Simulation<D> {
             let step = self.step_ticks(self.level[j]) as f64;
             let t_mid = self.step_start[j] as f64 + 0.5 * step;
             let sub = self.substep_ticks(j);
-            let into = match (tick - self.step_start[j]) % sub {
+            // (The substep is a power of two of ticks: the remainder is a mask.)
+            let into = match (tick - self.step_start[j]) & (sub - 1) {
                 0 => sub,
                 into => into,
             };
