@@ -451,6 +451,16 @@ impl<const D: usize> Tree<D> {
         self.leaf_of[i]
     }
 
+    /// The node `up` levels above the leaf that holds particle `i` (the root if the tree is
+    /// shallower): a coarser group of neighbours in space.
+    pub fn ancestor_of(&self, i: usize, up: u32) -> u32 {
+        let mut id = self.leaf_of[i];
+        for _ in 0..up {
+            id = self.parent[id as usize];
+        }
+        id
+    }
+
     /// Recomputes every node's bounding box from the current positions and its largest
     /// smoothing length, keeping the tree's topology. Queries stay exact (every box bounds
     /// its particles); only the tree's quality decays as particles move, so the caller

@@ -33,11 +33,12 @@ const LISTS_PER_TASK: usize = 256;
 /// (in its own list buffer), its density solve, and the active particles' leaf groups.
 type Gathers = (Vec<Vec<u32>>, Vec<DensityState>, LeafGroups);
 
-/// Active particles grouped by the tree leaf that holds them, so that one walk of the tree
-/// serves every member of a group (the members are neighbours in space).
+/// Active particles grouped by the tree node that holds them ([`GROUP_LEVELS_ABOVE_LEAF`]
+/// above their leaf), so that one walk of the tree serves every member of a group (the
+/// members are neighbours in space).
 struct LeafGroups {
     /// The positions in `active` of every group's members, group after group (groups in
-    /// leaf order, members in `active` order), in one array rather than one per group.
+    /// node order, members in `active` order), in one array rather than one per group.
     members: Vec<usize>,
     /// Group g's members are `members[start[g]..start[g + 1]]`.
     start: Vec<usize>,
@@ -45,8 +46,17 @@ struct LeafGroups {
     group_of: Vec<u32>,
 }
 
+/// Active particles are grouped by the tree node this many levels above their leaf (up to
+/// 4 · 8 = 32 slots), so that in block steps, where a leaf holds about one active particle,
+/// a walk still serves several: the gas that takes most steps (bound to the planet) is
+/// active in clusters. The same candidates in the same order whatever the grouping; on
+/// `planet2d-evolved` two levels up took 3 % off the time to solution against the leaf
+/// itself (one level 2 %, three 2.5 %), and 2-3 % on `planet2d`, `disc3d-phantom` and the
+/// all-active `ring2d`.
+const GROUP_LEVELS_ABOVE_LEAF: u32 = 2;
+
 impl LeafGroups {
-    /// Groups `active` by leaf; no groups when `enabled` is false (periodic boxes, whose
+    /// Groups `active` by node; no groups when `enabled` is false (periodic boxes, whose
     /// searches repeat about images of each particle).
     fn new<const D: usize>(tree: &Tree<D>, active: &[u32], enabled: bool) -> Self {
         if !enabled {
@@ -65,14 +75,14 @@ impl LeafGroups {
         if active.len() >= nodes / 4 {
             let mut start = vec![0usize; nodes + 1];
             for &i in active {
-                start[tree.leaf_of(i as usize) as usize + 1] += 1;
+                start[tree.ancestor_of(i as usize, GROUP_LEVELS_ABOVE_LEAF) as usize + 1] += 1;
             }
             for id in 0..nodes {
                 start[id + 1] += start[id];
             }
             keyed.resize(active.len(), (0, 0));
             for (k, &i) in active.iter().enumerate() {
-                let leaf = tree.leaf_of(i as usize);
+                let leaf = tree.ancestor_of(i as usize, GROUP_LEVELS_ABOVE_LEAF);
                 keyed[start[leaf as usize]] = (leaf, k);
                 start[leaf as usize] += 1;
             }
@@ -81,7 +91,7 @@ impl LeafGroups {
                 active
                     .iter()
                     .enumerate()
-                    .map(|(k, &i)| (tree.leaf_of(i as usize), k)),
+                    .map(|(k, &i)| (tree.ancestor_of(i as usize, GROUP_LEVELS_ABOVE_LEAF), k)),
             );
             keyed.sort_unstable();
         }
