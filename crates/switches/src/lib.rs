@@ -1,7 +1,8 @@
 //! Artificial-viscosity switches, one file each, behind [`sph_core::switch::ViscositySwitch`].
 //!
 //! An experiment file names a switch with a `kind` and its parameters; [`SwitchConfig::build`]
-//! turns that into a boxed switch. Adding a switch is one new file plus one variant here.
+//! turns that into a boxed switch. Adding a switch is one new file plus one variant here
+//! (`docs/adding-a-switch.md` walks through one, [`balsara_exact`]).
 //!
 //! Every switch's multiplier scales the whole pair term Π_ij, its linear α c̄ μ and its
 //! quadratic β μ² parts alike (Cartwright & Stamatellos 2010, Eq. 2; the engine's default
@@ -9,6 +10,7 @@
 //! only (see [`term_scope`]).
 
 pub mod balsara;
+pub mod balsara_exact;
 pub mod chen_nixon;
 pub mod cullen_dehnen;
 pub mod disc_form;
@@ -97,6 +99,8 @@ pub enum SwitchConfig {
     None {},
     /// Balsara (1989) factor, paper Eqs. (1)-(2).
     Balsara(balsara::BalsaraParams),
+    /// The Balsara factor on the linearly exact velocity gradient (Cullen & Dehnen 2010).
+    BalsaraExact(balsara::BalsaraParams),
     /// Morris & Monaghan (1997) time-dependent viscosity, paper Eqs. (8)-(10).
     Tdv(tdv::TdvParams),
     /// The paper's Keplerian recognition switch NK (Sect. 7).
@@ -123,6 +127,7 @@ impl SwitchConfig {
         match self {
             SwitchConfig::None {} => "None",
             SwitchConfig::Balsara(_) => "B",
+            SwitchConfig::BalsaraExact(_) => "B-exact",
             SwitchConfig::Tdv(_) => "TDV",
             SwitchConfig::Nk(_) => "NK",
             SwitchConfig::CullenDehnen(_) => "CD10",
@@ -140,6 +145,7 @@ impl SwitchConfig {
         match self {
             SwitchConfig::None {} => Ok(()),
             SwitchConfig::Balsara(p) => p.validate(),
+            SwitchConfig::BalsaraExact(p) => p.validate(),
             SwitchConfig::Tdv(p) => p.validate(),
             SwitchConfig::Nk(p) => p.validate(),
             SwitchConfig::CullenDehnen(p) => p.validate(),
@@ -162,6 +168,7 @@ impl SwitchConfig {
         Ok(match self {
             SwitchConfig::None {} => Box::new(none::NoSwitch),
             SwitchConfig::Balsara(p) => Box::new(balsara::Balsara::new(*p)),
+            SwitchConfig::BalsaraExact(p) => Box::new(balsara_exact::BalsaraExact::new(*p)),
             SwitchConfig::Tdv(p) => Box::new(tdv::Tdv::new(*p, alpha)),
             SwitchConfig::Nk(p) => Box::new(nk::Nk::new(*p)),
             SwitchConfig::CullenDehnen(p) => Box::new(cullen_dehnen::CullenDehnen::new(*p, alpha)),
@@ -205,6 +212,7 @@ mod tests {
         for kind in [
             "none",
             "balsara",
+            "balsara_exact",
             "tdv",
             "nk",
             "cullen_dehnen",

@@ -244,3 +244,64 @@ fn reconstruction_leaves_no_av_in_a_linear_field_and_little_in_keplerian_shear()
     let interior = mean_where(&pos, &f, |x| (x.norm() - 10.0).abs() < 1.3);
     assert!(interior < 0.1, "Keplerian shear keeps {interior} of its AV");
 }
+
+/// On a linear velocity field v = A (x − x₀) the exact gradient is A at every particle,
+/// whatever the disorder and at the patch's edge too, so B-exact is
+/// |tr A| / (|tr A| + |A₁₀ − A₀₁|) to round-off everywhere (c = 0: no small term). The
+/// kernel estimate is not linearly exact: B on the same particles misses it by far more
+/// at the edge, which is what tells the two switches apart.
+#[test]
+fn balsara_on_the_exact_gradient_is_exact_on_a_linear_field() {
+    let a = [[0.013, -0.021], [0.034, 0.006]];
+    let centre = Vector::<2>::new(10.0, 0.0);
+    // A jitter of up to 0.4 of the spacing from a small linear congruential generator.
+    let mut state: u64 = 11;
+    let mut uniform = || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let (mut pos, mut vel) = (Vec::new(), Vec::new());
+    for i in -12..=12 {
+        for j in -12..=12 {
+            let jitter = Vector::<2>::new(uniform() - 0.5, uniform() - 0.5) * 0.02;
+            let x = centre + Vector::<2>::new(i as f64, j as f64) * 0.05 + jitter;
+            let r = x - centre;
+            pos.push(x);
+            vel.push(Vector::<2>::new(
+                a[0][0] * r[0] + a[0][1] * r[1],
+                a[1][0] * r[0] + a[1][1] * r[1],
+            ));
+        }
+    }
+    let div = a[0][0] + a[1][1];
+    let curl = a[1][0] - a[0][1];
+    let expected = div.abs() / (div.abs() + curl.abs());
+    let exact = parse_switch(r#"{ kind = "balsara_exact" }"#);
+    let (_, f) = multipliers(pos.clone(), vel.clone(), exact, false);
+    let worst = f.iter().map(|f| (f - expected).abs()).fold(0.0, f64::max);
+    eprintln!("B-exact worst {worst:.3e}, expected {expected:.6}");
+    assert!(worst < 1e-10, "B-exact off by {worst:.3e} from {expected}");
+    let (_, kernel) = multipliers(pos, vel, parse_switch(r#"{ kind = "balsara" }"#), false);
+    let kernel_worst = kernel
+        .iter()
+        .map(|f| (f - expected).abs())
+        .fold(0.0, f64::max);
+    eprintln!("B (kernel) worst {kernel_worst:.3e}");
+    assert!(
+        kernel_worst > 1e-3,
+        "the kernel estimate's B is off by only {kernel_worst:.3e}"
+    );
+}
+
+/// A switch as an experiment file writes it (`switch = { kind = ... }`).
+fn parse_switch(text: &str) -> SwitchConfig {
+    #[derive(serde::Deserialize)]
+    struct Holder {
+        switch: SwitchConfig,
+    }
+    toml::from_str::<Holder>(&format!("switch = {text}"))
+        .expect("a valid switch")
+        .switch
+}
