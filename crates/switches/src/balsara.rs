@@ -73,18 +73,29 @@ impl<const D: usize> ViscositySwitch<D> for Balsara {
         "B"
     }
     fn update(&mut self, ctx: &SwitchContext<'_, D>, active: &[u32], _dt: &[f64]) -> Vec<f64> {
-        let p = ctx.particles;
-        active
-            .par_iter()
-            .map(|&i| {
-                let i = i as usize;
-                balsara_factor(
-                    &p.velocity_gradient[i],
-                    p.sound_speed[i],
-                    p.smoothing_length[i],
-                    &self.params,
-                )
-            })
-            .collect()
+        balsara_factors(ctx, active, &ctx.particles.velocity_gradient, &self.params)
     }
+}
+
+/// The Balsara factor of each active particle from `gradient` (one tensor per particle:
+/// the kernel estimate for B, the linearly exact one for B-exact).
+pub fn balsara_factors<const D: usize>(
+    ctx: &SwitchContext<'_, D>,
+    active: &[u32],
+    gradient: &[Matrix<D>],
+    params: &BalsaraParams,
+) -> Vec<f64> {
+    let p = ctx.particles;
+    active
+        .par_iter()
+        .map(|&i| {
+            let i = i as usize;
+            balsara_factor(
+                &gradient[i],
+                p.sound_speed[i],
+                p.smoothing_length[i],
+                params,
+            )
+        })
+        .collect()
 }

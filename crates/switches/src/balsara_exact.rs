@@ -7,8 +7,7 @@
 //! and B measures how much of B's residual viscosity is gradient noise. The worked example
 //! of `docs/adding-a-switch.md`.
 
-use crate::balsara::{BalsaraParams, balsara_factor};
-use rayon::prelude::*;
+use crate::balsara::{BalsaraParams, balsara_factors};
 use sph_core::switch::{SwitchContext, ViscositySwitch};
 
 /// The switch: B_i of the exact gradient, with B's options.
@@ -36,18 +35,12 @@ impl<const D: usize> ViscositySwitch<D> for BalsaraExact {
         true
     }
     fn update(&mut self, ctx: &SwitchContext<'_, D>, active: &[u32], _dt: &[f64]) -> Vec<f64> {
-        let p = ctx.particles;
-        active
-            .par_iter()
-            .map(|&i| {
-                let i = i as usize;
-                balsara_factor(
-                    &p.velocity_gradient_exact[i],
-                    p.sound_speed[i],
-                    p.smoothing_length[i],
-                    &self.params,
-                )
-            })
-            .collect()
+        // B's factor, on the exact gradient instead of the kernel estimate.
+        balsara_factors(
+            ctx,
+            active,
+            &ctx.particles.velocity_gradient_exact,
+            &self.params,
+        )
     }
 }

@@ -254,14 +254,8 @@ fn reconstruction_leaves_no_av_in_a_linear_field_and_little_in_keplerian_shear()
 fn balsara_on_the_exact_gradient_is_exact_on_a_linear_field() {
     let a = [[0.013, -0.021], [0.034, 0.006]];
     let centre = Vector::<2>::new(10.0, 0.0);
-    // A jitter of up to 0.4 of the spacing from a small linear congruential generator.
-    let mut state: u64 = 11;
-    let mut uniform = || {
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    // A jitter of up to 0.4 of the spacing.
+    let mut uniform = common::uniform_stream(11);
     let (mut pos, mut vel) = (Vec::new(), Vec::new());
     for i in -12..=12 {
         for j in -12..=12 {

@@ -12,18 +12,13 @@ use switches::cullen_dehnen::CullenDehnenParams;
 use switches::nk::NkParams;
 use switches::tdv::TdvParams;
 
+mod common;
+
 /// 1500 particles at random radii 9-11 au and azimuths in the first quadrant, Keplerian, in
 /// random memory order (so that the first renumbering moves nearly every particle). The
 /// density noise of random positions gives every switch a varied field to act on.
 fn random_patch() -> (Vec<Vector<2>>, Vec<Vector<2>>) {
-    let mut state: u64 = 0x9e37_79b9_7f4a_7c15;
-    let mut uniform = || {
-        // 64-bit LCG (Knuth's MMIX constants), top 53 bits.
-        state = state
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        (state >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut uniform = common::uniform_stream(0x9e37_79b9_7f4a_7c15);
     let (mut pos, mut vel) = (Vec::new(), Vec::new());
     for _ in 0..1500 {
         let r = 9.0 + 2.0 * uniform();

@@ -1,4 +1,5 @@
-//! What several test files of the switches share.
+//! What several test files of the switches share. (Each test binary uses a part of it.)
+#![allow(dead_code)]
 use sph_core::Vector;
 use std::f64::consts::PI;
 
@@ -17,4 +18,15 @@ pub fn kepler_lattice(inner: f64, rings: usize) -> (Vec<Vector<2>>, Vec<Vector<2
         }
     }
     (pos, vel)
+}
+
+/// A stream of uniform numbers in [0, 1): a 64-bit LCG (Knuth's MMIX constants), top 53 bits.
+pub fn uniform_stream(seed: u64) -> impl FnMut() -> f64 {
+    let mut state = seed;
+    move || {
+        state = state
+            .wrapping_mul(6_364_136_223_846_793_005)
+            .wrapping_add(1_442_695_040_888_963_407);
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
 }
