@@ -418,8 +418,9 @@ impl<const D: usize> Tree<D> {
             tree.nodes = vec![blank; subtree_size(n)];
             build_into(&mut tree.nodes, &mut tree.order, position, 0, 0);
             tree.index_leaves();
-            tree.copy_positions(position);
-            tree.refresh_h_max(smoothing_length);
+            // The positions in tree order, h_max and the reach boxes (the boxes again, the
+            // same minima and maxima as the build's).
+            tree.refit(position, smoothing_length);
         }
         tree
     }
@@ -497,15 +498,6 @@ impl<const D: usize> Tree<D> {
             &self.sorted_h[..n],
             position,
         );
-    }
-
-    /// Copies `position` in tree order into `sorted_axes`.
-    fn copy_positions(&mut self, position: &[Vector<D>]) {
-        for (a, axis) in self.sorted_axes.iter_mut().enumerate() {
-            axis.clear();
-            axis.extend(self.order.iter().map(|&p| position[p as usize][a]));
-            axis.extend([f64::INFINITY; LEAF_SIZE]);
-        }
     }
 
     /// The position of the particle in tree slot `k`.

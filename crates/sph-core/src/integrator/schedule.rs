@@ -115,7 +115,8 @@ impl<const D: usize> Simulation<D> {
     }
 
     /// The block level for a desired step `want` of something now on level `current`: the
-    /// smallest l with dt_max / 2^l <= want (at most max_levels), and, after the first
+    /// smallest l with dt_max / 2^l <= want (at most the grid's depth, which
+    /// [`Self::deepen_for`] has made deep enough), and, after the first
     /// step, a larger step only where the clock is aligned to it.
     pub(super) fn level_for(&self, want: f64, current: u32, initial: bool) -> u32 {
         let mut l = ((self.config.dt_max / want).log2().ceil().max(0.0) as u32).min(self.levels);

@@ -31,12 +31,12 @@ const LISTS_PER_TASK: usize = 256;
 
 /// What the density phase hands the neighbour-list phase: each active particle's gather
 /// (in its own list buffer), its density solve, and the active particles' leaf groups.
-type Gathers = (Vec<Vec<u32>>, Vec<DensityState>, LeafGroups);
+type Gathers = (Vec<Vec<u32>>, Vec<DensityState>, NodeGroups);
 
 /// Active particles grouped by the tree node that holds them ([`GROUP_LEVELS_ABOVE_LEAF`]
 /// above their leaf), so that one walk of the tree serves every member of a group (the
 /// members are neighbours in space).
-struct LeafGroups {
+struct NodeGroups {
     /// The positions in `active` of every group's members, group after group (groups in
     /// node order, members in `active` order), in one array rather than one per group.
     members: Vec<usize>,
@@ -55,7 +55,7 @@ struct LeafGroups {
 /// all-active `ring2d`.
 const GROUP_LEVELS_ABOVE_LEAF: u32 = 2;
 
-impl LeafGroups {
+impl NodeGroups {
     /// Groups `active` by node; no groups when `enabled` is false (periodic boxes, whose
     /// searches repeat about images of each particle).
     fn new<const D: usize>(tree: &Tree<D>, active: &[u32], enabled: bool) -> Self {
@@ -66,7 +66,12 @@ impl LeafGroups {
                 group_of: Vec::new(),
             };
         }
-        // (leaf, position in `active`), sorted: by a counting sort over the node ids when
+        // Each active particle's group node, found once (a walk up from its leaf).
+        let node_of: Vec<u32> = active
+            .iter()
+            .map(|&i| tree.ancestor_of(i as usize, GROUP_LEVELS_ABOVE_LEAF))
+            .collect();
+        // (node, position in `active`), sorted: by a counting sort over the node ids when
         // many particles are active (linear time; the comparison sort of all 80 000, on one
         // thread, was 0.8 % of the 2D bench's samples, the counting sort 0.3 %), else by a
         // comparison sort.
@@ -74,31 +79,25 @@ impl LeafGroups {
         let nodes = tree.node_count();
         if active.len() >= nodes / 4 {
             let mut start = vec![0usize; nodes + 1];
-            for &i in active {
-                start[tree.ancestor_of(i as usize, GROUP_LEVELS_ABOVE_LEAF) as usize + 1] += 1;
+            for &node in &node_of {
+                start[node as usize + 1] += 1;
             }
             for id in 0..nodes {
                 start[id + 1] += start[id];
             }
             keyed.resize(active.len(), (0, 0));
-            for (k, &i) in active.iter().enumerate() {
-                let leaf = tree.ancestor_of(i as usize, GROUP_LEVELS_ABOVE_LEAF);
-                keyed[start[leaf as usize]] = (leaf, k);
-                start[leaf as usize] += 1;
+            for (k, &node) in node_of.iter().enumerate() {
+                keyed[start[node as usize]] = (node, k);
+                start[node as usize] += 1;
             }
         } else {
-            keyed.extend(
-                active
-                    .iter()
-                    .enumerate()
-                    .map(|(k, &i)| (tree.ancestor_of(i as usize, GROUP_LEVELS_ABOVE_LEAF), k)),
-            );
+            keyed.extend(node_of.iter().enumerate().map(|(k, &node)| (node, k)));
             keyed.sort_unstable();
         }
         let mut group_of = vec![0u32; active.len()];
         let mut start = vec![0];
-        for (at, &(leaf, k)) in keyed.iter().enumerate() {
-            if at > 0 && leaf != keyed[at - 1].0 {
+        for (at, &(node, k)) in keyed.iter().enumerate() {
+            if at > 0 && node != keyed[at - 1].0 {
                 start.push(at);
             }
             group_of[k] = (start.len() - 1) as u32;
@@ -159,7 +158,7 @@ impl LeafGroups {
     }
 }
 
-/// Leaves found for each leaf group ([`LeafGroups::find_leaves`]), with a radius each.
+/// Leaves found for each leaf group ([`NodeGroups::find_leaves`]), with a radius each.
 struct GroupLeaves {
     /// Group g's leaves are `leaves[start[g]..start[g + 1]]`.
     leaves: Vec<u32>,
@@ -311,7 +310,7 @@ impl<const D: usize> Simulation<D> {
         let tree = &self.tree;
         // In open space the tree is walked once per leaf's group of active particles, not
         // once per particle (the same candidates, in the same order; see `Tree::gather_among`).
-        let groups = LeafGroups::new(tree, active, domain.period.is_none());
+        let groups = NodeGroups::new(tree, active, domain.period.is_none());
         let near = groups.find_leaves(|members, leaves| {
             let (lo, hi) = bounding_box(members.iter().map(|&k| p.position[active[k] as usize]));
             let radius = members
@@ -405,7 +404,7 @@ impl<const D: usize> Simulation<D> {
         &self,
         active: &[u32],
         states: &[DensityState],
-        groups: &LeafGroups,
+        groups: &NodeGroups,
         lists: &mut [Vec<u32>],
     ) -> Result<(), SphError> {
         let p = &self.particles;
