@@ -7,6 +7,8 @@
 //!   [--case LABEL]... [--resume [--merge DIR]...]`;
 //! - `cargo xtask bench [--threads N] [--repeat N]`: engine throughput;
 //! - `cargo xtask profile SNAPSHOT --r-min A --r-max B --bins N`: Σ(R) of a snapshot, CSV;
+//! - `cargo xtask progress NAME PART... --out DIR`: the maps and gap numbers of a running
+//!   planet-disc part's snapshots;
 //! - `cargo xtask analyse FILE... [--out DIR]`: the paper's diagnostics on a Phantom dump or
 //!   one of our snapshots;
 //! - `cargo xtask slurm NAME... [--submit]`: a SLURM job array per experiment and its merge.
@@ -101,6 +103,25 @@ enum Command {
         /// Number of annuli, 1 to 100000.
         #[arg(long, value_parser = clap::value_parser!(u32).range(1..=100_000))]
         bins: u32,
+    },
+    /// Figure 5 as its runs go: the Σ maps, profiles and gap numbers of every snapshot that
+    /// the running parts of a `planet_disc` experiment have written (`PART/snapshots/`),
+    /// case beside case at each time on one colour scale, into --out.
+    Progress {
+        /// The experiment (a file stem in experiments/ or a path to a .toml file).
+        name: String,
+        /// The parts' output folders (each a `repro --out`).
+        #[arg(required = true)]
+        parts: Vec<PathBuf>,
+        /// Output directory, e.g. results/fig5/progress.
+        #[arg(long)]
+        out: PathBuf,
+        /// The parts' scale: `paper` (default) or `ci`.
+        #[arg(long, default_value = "paper")]
+        scale: Scale,
+        /// The parts' seed, if not the file's.
+        #[arg(long)]
+        seed: Option<u64>,
     },
     /// The paper's diagnostics on snapshots of any SPH code: Phantom dumps (full or small)
     /// and our Parquet snapshots. Per file: Σ(R), h and ρ solved again beside the file's h,
@@ -467,6 +488,31 @@ fn run() -> anyhow::Result<()> {
             for (k, s) in p.sigma.iter().enumerate() {
                 println!("{:e},{:e},{:e}", p.edges[k], p.edges[k + 1], s);
             }
+        }
+        Command::Progress {
+            name,
+            parts,
+            out,
+            scale,
+            seed,
+        } => {
+            let file = &resolve(&root, std::slice::from_ref(&name))?[0];
+            let meta = repro::config::read_meta(file)?;
+            if meta.kind != "planet_disc" {
+                bail!(
+                    "{}: progress draws the snapshots of kind `planet_disc`, not `{}`",
+                    file.display(),
+                    meta.kind
+                );
+            }
+            let text = std::fs::read_to_string(file)
+                .with_context(|| format!("reading {}", file.display()))?;
+            let exp = repro::planet_disc::PlanetExperiment::parse(&text, file)?.at_scale(scale);
+            let seed = seed.unwrap_or(exp.experiment.seed);
+            repro::validate::writable_dir(&out)?;
+            let md = repro::planet_disc::progress::progress(&exp, seed, &parts, &out)?;
+            std::fs::write(out.join("progress.md"), &md)?;
+            println!("{md}");
         }
         Command::Analyse {
             files,

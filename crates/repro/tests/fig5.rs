@@ -193,6 +193,54 @@ fn fig5_at_ci_scale() {
         ));
     }
     insta::assert_snapshot!("fig5_ci", snap);
+
+    // The progress maps of the run's snapshots: the last snapshot is the final state, so its
+    // numbers are the finished cases' to the last bit (same particles, same measures).
+    let seed = exp.experiment.seed;
+    let progress = out.join("progress");
+    let md =
+        repro::planet_disc::progress::progress(&exp, seed, std::slice::from_ref(&out), &progress)
+            .unwrap();
+    let table = polars::prelude::CsvReadOptions::default()
+        .try_into_reader_with_file_path(Some(progress.join("progress.csv")))
+        .unwrap()
+        .finish()
+        .unwrap();
+    let column = |name: &str| -> Vec<f64> {
+        let c = table.column(name).unwrap().f64().unwrap().clone();
+        c.iter().map(|v| v.unwrap()).collect()
+    };
+    let end = exp.physics.duration_years;
+    let (times, depth, f_away) = (
+        column("time_yr"),
+        column("gap_depth"),
+        column("mean_multiplier_away"),
+    );
+    let cases = table.column("case").unwrap().str().unwrap().clone();
+    for r in &results {
+        let row = (0..table.height())
+            .find(|&k| times[k] == end && cases.get(k) == Some(r.label.as_str()))
+            .unwrap_or_else(|| panic!("no progress row of {} at {end} yr", r.label));
+        assert_eq!(
+            depth[row].to_bits(),
+            r.numbers.gap_depth.to_bits(),
+            "{}",
+            r.label
+        );
+        assert_eq!(
+            f_away[row].to_bits(),
+            r.numbers.multiplier_away.to_bits(),
+            "{}",
+            r.label
+        );
+        assert!(md.contains(&format!("| {end:.0} | {} |", r.label)), "{md}");
+    }
+    let png = progress.join(format!("fig5_t{end:04.0}yr.png"));
+    assert!(
+        std::fs::metadata(&png).is_ok_and(|m| m.len() > 10_000),
+        "{}",
+        png.display()
+    );
 }
 
 /// fig5_reduced.toml (50 000 particles), fig5_100k.toml and fig5_200k.toml are fig5.toml

@@ -1,6 +1,5 @@
 //! Figure 5's drawings: the Σ maps side by side on one colour scale, and the Σ/Σ₀ profiles.
 
-use super::PlanetCaseResult;
 use diagnostics::map::Grid;
 use diagnostics::profile::Profile;
 use plotters::coord::Shift;
@@ -135,26 +134,26 @@ where
     Ok(())
 }
 
+/// Σ(R) of each labelled profile beside the initial one (dashed), the orbit at `a` marked.
 pub(super) fn profiles_on<DB: DrawingBackend>(
     area: DrawingArea<DB, Shift>,
-    results: &[PlanetCaseResult],
+    start: &Profile,
+    profiles: &[(String, &Profile)],
     a: f64,
+    caption: &str,
 ) -> DrawResult
 where
     DB::ErrorType: 'static,
 {
     area.fill(&WHITE)?;
-    let first = &results[0];
-    let (x0, x1) = (
-        first.profile_start.edges[0],
-        *first.profile_start.edges.last().unwrap_or(&1.0),
-    );
-    let y_max = results
+    let (x0, x1) = (start.edges[0], *start.edges.last().unwrap_or(&1.0));
+    let y_max = profiles
         .iter()
-        .flat_map(|r| r.profile_end.sigma.iter().chain(&r.profile_start.sigma))
+        .flat_map(|(_, p)| p.sigma.iter())
+        .chain(&start.sigma)
         .fold(0.0_f64, |m, &v| m.max(v));
     let mut chart = ChartBuilder::on(&area)
-        .caption("Azimuthally averaged surface density", ("sans-serif", 22))
+        .caption(caption, ("sans-serif", 22))
         .margin(15)
         .x_label_area_size(45)
         .y_label_area_size(80)
@@ -174,7 +173,7 @@ where
     };
     chart
         .draw_series(DashedLineSeries::new(
-            line(&first.profile_start),
+            line(start),
             6,
             4,
             BLACK.stroke_width(1),
@@ -187,11 +186,11 @@ where
         RGBColor(44, 160, 44),
         RGBColor(148, 103, 189),
     ];
-    for (k, r) in results.iter().enumerate() {
+    for (k, (label, profile)) in profiles.iter().enumerate() {
         let c = colours[k % colours.len()];
         chart
-            .draw_series(LineSeries::new(line(&r.profile_end), c.stroke_width(2)))?
-            .label(r.label.clone())
+            .draw_series(LineSeries::new(line(profile), c.stroke_width(2)))?
+            .label(label.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], c.stroke_width(2)));
     }
     chart.draw_series(std::iter::once(PathElement::new(

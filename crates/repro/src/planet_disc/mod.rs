@@ -10,7 +10,8 @@
 //! its Σ map, from which a later run takes the case when its checkpoint is gone.
 //!
 //! By idea: [`file`](mod@file) the experiment file, [`run`] one case's evolution, [`numbers`](mod@numbers) what is
-//! measured at its end, `maps` the drawings, [`tables`] the markdown; this module runs a
+//! measured at its end, `maps` the drawings, [`tables`] the markdown, [`progress`] the maps
+//! and numbers of a running part's snapshots; this module runs a
 //! file's cases and writes the folder.
 
 use crate::runner::{self, Progress, RunOptions};
@@ -23,6 +24,7 @@ use std::path::Path;
 pub mod file;
 mod maps;
 pub mod numbers;
+pub mod progress;
 pub mod record;
 pub mod run;
 pub mod tables;
@@ -188,11 +190,19 @@ pub fn repro(
         maps_on(a, &coarse, range)
     })?;
     let a = exp.planet.orbit_radius;
+    let ends: Vec<(String, &diagnostics::profile::Profile)> = first
+        .iter()
+        .map(|r| (r.label.clone(), &r.profile_end))
+        .collect();
+    let (initial, caption) = (
+        &first[0].profile_start,
+        "Azimuthally averaged surface density",
+    );
     crate::plots::png_and_svg(
         &out.join("profiles"),
         (1000, 600),
-        &|area| profiles_on(area, &first, a),
-        &|area| profiles_on(area, &first, a),
+        &|area| profiles_on(area, initial, &ends, a, caption),
+        &|area| profiles_on(area, initial, &ends, a, caption),
     )?;
     let md = markdown(&exp, &results, opts.scale);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;

@@ -1,11 +1,11 @@
 //! Running one case: its disc drawn, evolved with checkpoints and snapshots, resumed, stopped,
 //! and measured at the end into a [`PlanetCaseResult`].
 
-use super::numbers::{dissipation_at_end, numbers};
+use super::numbers::{disc_profile, dissipation_at_end, numbers};
 use super::{PlanetCase, PlanetExperiment, PlanetNumbers, record};
 use crate::runner::{self};
 use diagnostics::map::{Grid, surface_density_grid};
-use diagnostics::profile::{Profile, surface_density};
+use diagnostics::profile::Profile;
 use serde::{Deserialize, Serialize};
 use sph_core::checkpoint::{CheckpointKey, engine_digest};
 use sph_core::{Particles, Simulation, SimulationConfig, Vector, units};
@@ -229,16 +229,7 @@ pub fn run_realisation(
     let snap_dir = out.join("snapshots");
     std::fs::create_dir_all(out.join("checkpoints"))?;
     std::fs::create_dir_all(&snap_dir)?;
-    let profile_of = |x: &[Vector<2>], m: &[f64]| {
-        let pad = 0.2 * (exp.disc.outer_radius - exp.disc.inner_radius);
-        surface_density(
-            x,
-            m,
-            (exp.disc.inner_radius - pad).max(0.0),
-            exp.disc.outer_radius + pad,
-            exp.output.profile_bins,
-        )
-    };
+    let profile_of = |x: &[Vector<2>], m: &[f64]| disc_profile(exp, x, m);
     let cfg = run.config.clone();
     let switch = case.switch.build::<2>(case.alpha)?;
     // A finished case whose particles are gone (a part run elsewhere, or another day) is
