@@ -263,13 +263,13 @@ fn edit_distance(a: &str, b: &str) -> usize {
 fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
     let meta = repro::config::read_meta(file)?;
     if opts.seeds.is_some_and(|n| n > 1)
-        && !repro::validate::ENSEMBLE_KINDS.contains(&meta.kind.as_str())
+        && !repro::config::ENSEMBLE_KINDS.contains(&meta.kind.as_str())
     {
         bail!(
             "{}: --seeds: kind `{}` runs one realisation; ensembles are run by the kinds {:?}",
             file.display(),
             meta.kind,
-            repro::validate::ENSEMBLE_KINDS
+            repro::config::ENSEMBLE_KINDS
         );
     }
     if let Some(years) = opts.stop_at_years {
@@ -316,7 +316,7 @@ fn run_one(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<()> {
     let md = match meta.kind.as_str() {
         "ring_spreading" => repro::ring_spreading::repro_ring(file, root, opts)?.markdown,
         "switch_values" => repro::switch_values::repro(file, root, opts)?.0,
-        "switch_map" => repro::switch_map::repro(file, root, opts)?,
+        "switch_map" => repro::switch_values::map::repro(file, root, opts)?,
         "alignments" => repro::alignments::repro(file, root, opts)?,
         "b_periodicity" => repro::periodicity::repro(file, root, opts)?.0,
         "planet_disc" => repro::planet_disc::repro(file, root, opts)?.0,
@@ -384,7 +384,7 @@ fn run() -> anyhow::Result<()> {
                 resolve(&root, &names)?
             };
             for f in &files {
-                let c = repro::validate::check_file(f)?;
+                let c = repro::kinds::check_file(f)?;
                 let realisations = if c.seeds > 1 {
                     format!(" × {} realisations", c.seeds)
                 } else {
@@ -441,7 +441,7 @@ fn run() -> anyhow::Result<()> {
             let files = resolve(&root, &names)?;
             // Every file is checked before anything runs.
             for f in &files {
-                repro::validate::check_file(f)?;
+                repro::kinds::check_file(f)?;
             }
             for f in &files {
                 // With several experiments, --out DIR holds one folder per experiment.

@@ -89,9 +89,9 @@ pub fn write(root: &Path, files: &[PathBuf], o: &SlurmOptions) -> anyhow::Result
     for file in files {
         let text =
             std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
-        let checked = repro::validate::check_text(&text, file)?;
+        let checked = repro::kinds::check_text(&text, file)?;
         let seeds = o.seeds.map_or(checked.seeds, |n| n as usize);
-        if seeds > 1 && !repro::validate::ENSEMBLE_KINDS.contains(&checked.kind.as_str()) {
+        if seeds > 1 && !repro::config::ENSEMBLE_KINDS.contains(&checked.kind.as_str()) {
             bail!(
                 "{}: --seeds: kind `{}` runs one realisation",
                 file.display(),
@@ -127,7 +127,7 @@ pub fn write(root: &Path, files: &[PathBuf], o: &SlurmOptions) -> anyhow::Result
         std::fs::create_dir_all(out.join("parts"))?;
         let tasks = labels.as_ref().map_or(1, Vec::len);
         let file_abs = absolute(file)?;
-        let mut common = format!(" --scale {}", repro::merge::scale_name(o.scale));
+        let mut common = format!(" --scale {}", o.scale.name());
         if let Some(seed) = o.seed {
             write!(common, " --seed {seed}")?;
         }

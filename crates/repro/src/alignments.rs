@@ -3,7 +3,6 @@
 //! δA± through the run when the file has an `[alignments]` table; the no-pressure rows of
 //! Table 3 are the runs of Table 2, taken from the run cache in `repro all`.
 
-use crate::ensemble::Realised;
 use crate::paper;
 use crate::ring_spreading::{self, RingExperiment};
 use crate::ring_spreading::{RingCaseResult, measure_alignments, read_back_result};
@@ -139,7 +138,8 @@ fn read_finished(
             .column(name)
             .and_then(|c| c.f64().cloned())
             .map_err(|e| anyhow::anyhow!("{}: column `{name}`: {e}", series_path.display()))?
-            .into_no_null_iter()
+            .iter()
+            .map(|v| v.unwrap_or(f64::NAN))
             .collect())
     };
     let labels: Vec<String> = frame
@@ -271,51 +271,6 @@ pub fn table3_frame(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
     DataFrame::new_infer_height(columns)
 }
 
-/// δA± of every case at every measurement, both readings, in long form, with the engine's h
-/// and with h from the exact neighbour count (NaN where a run read back lacks the latter).
-pub fn alignment_time_series(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
-    let mut cols: [Vec<f64>; 9] = Default::default();
-    let (mut case, mut file_case, mut realisation) = (Vec::new(), Vec::new(), Vec::new());
-    for r in results {
-        for (k, (t, a)) in r
-            .alignment_times_years
-            .iter()
-            .zip(&r.alignments)
-            .enumerate()
-        {
-            case.push(r.label.clone());
-            file_case.push(r.case_label().to_owned());
-            realisation.push(r.realisation as u64 + 1);
-            cols[0].push(*t);
-            cols[1].push(a[0].prograde_percent);
-            cols[2].push(a[0].retrograde_percent);
-            cols[3].push(a[1].prograde_percent);
-            cols[4].push(a[1].retrograde_percent);
-            let exact = r.alignments_exact_count_h.get(k);
-            let nan = |f: fn(&[Alignments; 2]) -> f64| exact.map_or(f64::NAN, f);
-            cols[5].push(nan(|e| e[0].prograde_percent));
-            cols[6].push(nan(|e| e[0].retrograde_percent));
-            cols[7].push(nan(|e| e[1].prograde_percent));
-            cols[8].push(nan(|e| e[1].retrograde_percent));
-        }
-    }
-    let [t, p, m, p1, m1, xp, xm, xp1, xm1] = cols;
-    DataFrame::new_infer_height(vec![
-        Column::new("case".into(), case),
-        Column::new("file_case".into(), file_case),
-        Column::new("realisation".into(), realisation),
-        Column::new("t_yr".into(), t),
-        Column::new("prograde_pct".into(), p),
-        Column::new("retrograde_pct".into(), m),
-        Column::new("prograde_pct_neighbours_only".into(), p1),
-        Column::new("retrograde_pct_neighbours_only".into(), m1),
-        Column::new("prograde_pct_exact_count_h".into(), xp),
-        Column::new("retrograde_pct_exact_count_h".into(), xm),
-        Column::new("prograde_pct_neighbours_only_exact_count_h".into(), xp1),
-        Column::new("retrograde_pct_neighbours_only_exact_count_h".into(), xm1),
-    ])
-}
-
 /// The markdown Table 3: ours (both readings) beside the paper's, one row per case (with
 /// several realisations: mean ± standard error), the initial baseline under both definitions
 /// of h, and the paper's orderings of the excess judged against the scatter.
@@ -332,7 +287,7 @@ pub fn table3_markdown(
         exp.experiment.description,
         exp.ring.particles,
         exp.physics.duration_years,
-        crate::merge::scale_name(scale),
+        scale.name(),
         n,
         if n == 1 { "" } else { "s" }
     );
@@ -474,12 +429,13 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
     let name = &exp.experiment.name;
     crate::report::write_frame(&mut table3_frame(&results)?, &out, name)?;
     crate::report::write_frame(
-        &mut alignment_time_series(&results)?,
+        &mut ring_spreading::alignment_time_series(&results)?,
         &out,
         "alignment_timeseries",
     )?;
     ring_spreading::plots::alignment_excess(&results, &out.join("excess_vs_time"))?;
     let md = table3_markdown(&exp, &results, opts.scale);
+    let md = crate::report::dash_undefined(&md);
     std::fs::write(out.join(format!("{name}.md")), &md)?;
     Ok(md)
 }
@@ -623,6 +579,7 @@ pub fn repro_map(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<
         whole[1].retrograde_percent,
         whole[1].prograde_percent - whole[1].retrograde_percent,
     );
+    let md = crate::report::dash_undefined(&md);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     Ok(md)
 }

@@ -26,6 +26,9 @@ pub enum ConfigError {
     },
 }
 
+/// The kinds that run ensembles (`[experiment] seeds`, `--seeds`).
+pub const ENSEMBLE_KINDS: &[&str] = &["ring_spreading", "alignments", "planet_disc"];
+
 /// Which size of run: `paper` (the default) or the small `ci` scale the tests use.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, Default)]
 #[serde(rename_all = "snake_case")]
@@ -33,6 +36,16 @@ pub enum Scale {
     Ci,
     #[default]
     Paper,
+}
+
+impl Scale {
+    /// The scale as the command line and `run.toml` spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Scale::Ci => "ci",
+            Scale::Paper => "paper",
+        }
+    }
 }
 
 impl std::str::FromStr for Scale {

@@ -414,7 +414,7 @@ pub fn markdown(
         exp.ring.radius,
         units::G * exp.ring.star_mass,
         exp.physics.sound_speed,
-        crate::merge::scale_name(scale),
+        scale.name(),
         d.annulus[0],
         d.annulus[1],
         d.break_fraction,
@@ -595,6 +595,7 @@ pub fn repro(
     crate::report::write_frame(&mut summary_frame(&results)?, &out, &exp.experiment.name)?;
     crate::report::write_frame(&mut time_series_frame(&results)?, &out, "timeseries")?;
     let md = markdown(&exp, &results, opts.scale);
+    let md = crate::report::dash_undefined(&md);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     crate::plots::register_font();
     let extent = exp.diagnostics.plot_extent;

@@ -16,14 +16,6 @@
 use anyhow::{Context, bail};
 use std::path::Path;
 
-/// The scale as `run.toml` spells it.
-pub fn scale_name(scale: crate::Scale) -> &'static str {
-    match scale {
-        crate::Scale::Ci => "ci",
-        crate::Scale::Paper => "paper",
-    }
-}
-
 /// Checks that `dir` holds a part of this experiment (`file`'s text at `scale` with `seed`)
 /// made by this build.
 pub fn check_part(dir: &Path, file: &Path, scale: crate::Scale, seed: u64) -> anyhow::Result<()> {
@@ -69,18 +61,19 @@ pub fn check_part_of(
             file.display()
         );
     }
-    if get_str("scale") != scale_name(scale) {
+    if get_str("scale") != scale.name() {
         bail!(
             "--merge {}: run at scale `{}`, this run is at `{}`",
             dir.display(),
             get_str("scale"),
-            scale_name(scale)
+            scale.name()
         );
     }
     let part_seed = record.get("seed").and_then(|v| v.as_integer());
     if part_seed != Some(seed as i64) {
+        let part_seed = part_seed.map_or("none".to_owned(), |s| s.to_string());
         bail!(
-            "--merge {}: seed {part_seed:?}, this run's is {seed}",
+            "--merge {}: seed {part_seed}, this run's is {seed}",
             dir.display()
         );
     }

@@ -646,6 +646,7 @@ pub fn repro(
     }
     crate::report::write_frame(&mut periods_frame(&runs)?, &out, "periods")?;
     let md = periods_markdown(&exp, &runs, opts.scale);
+    let md = crate::report::dash_undefined(&md);
     std::fs::write(out.join("periods.md"), &md)?;
     crate::plots::register_font();
     let (t0, yrs) = (exp.tracking.discard_years, exp.tracking.figure_years);
@@ -668,7 +669,7 @@ pub fn repro(
         seed = (seed as i64)
         threads = (threads as i64)
         git_commit = (runner::git_commit())
-        scale = (crate::merge::scale_name(opts.scale))
+        scale = (opts.scale.name())
         total_wall_seconds = total
         run_wall_seconds = (runs.iter().map(|r| r.wall_seconds).collect::<Vec<f64>>())
         run_particles = (runs.iter().map(|r| r.particles as i64).collect::<Vec<i64>>())

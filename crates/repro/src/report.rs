@@ -27,8 +27,11 @@ pub fn identity_columns(rows: &[(&str, &str, usize, u64)]) -> Vec<Column> {
     ]
 }
 
-/// Writes `frame` as CSV and Parquet.
+/// Writes `frame` as CSV and Parquet. An undefined value (NaN: no zone, a ring that never
+/// broke, a 0/0 share) is written as a null: an empty CSV cell, a Parquet null. Readers
+/// of our tables take a null back as NaN.
 pub fn write_frame(frame: &mut DataFrame, dir: &Path, stem: &str) -> anyhow::Result<()> {
+    nan_to_null(frame)?;
     let csv = dir.join(format!("{stem}.csv"));
     let mut f =
         std::fs::File::create(&csv).with_context(|| format!("creating {}", csv.display()))?;
@@ -81,6 +84,57 @@ pub fn read_parquet_with_metadata(
     Ok((frame, metadata))
 }
 
+/// Every NaN of the frame's f64 columns made a null.
+pub fn nan_to_null(frame: &mut DataFrame) -> PolarsResult<()> {
+    let floats: Vec<PlSmallStr> = frame
+        .columns()
+        .iter()
+        .filter(|c| c.dtype() == &DataType::Float64)
+        .map(|c| c.name().clone())
+        .collect();
+    for name in floats {
+        let values = frame.column(&name)?.f64()?.clone();
+        if !values.iter().any(|v| v.is_some_and(f64::is_nan)) {
+            continue;
+        }
+        let mut nulled: Float64Chunked = values.iter().map(|v| v.filter(|x| !x.is_nan())).collect();
+        nulled.rename(name);
+        frame.with_column(nulled.into_column())?;
+    }
+    Ok(())
+}
+
+/// A markdown table's undefined cells as "—": every cell of a table row (a line that starts
+/// with `|`) that holds nothing but `NaN`, `±`, `%` and spaces (e.g. `NaN`, `NaN ± NaN`).
+pub fn dash_undefined(md: &str) -> String {
+    let mut out = String::with_capacity(md.len());
+    for line in md.split_inclusive('\n') {
+        let body = line.trim_end_matches(['\n', '\r']);
+        if !body.starts_with('|') || !body.contains("NaN") {
+            out.push_str(line);
+            continue;
+        }
+        let cells: Vec<String> = body
+            .split('|')
+            .map(|cell| {
+                let t = cell.trim();
+                let undefined = t.contains("NaN")
+                    && t.replace("NaN", "")
+                        .chars()
+                        .all(|c| c.is_whitespace() || c == '±' || c == '%');
+                if undefined {
+                    " — ".to_owned()
+                } else {
+                    cell.to_owned()
+                }
+            })
+            .collect();
+        out.push_str(&cells.join("|"));
+        out.push_str(&line[body.len()..]);
+    }
+    out
+}
+
 /// `x` to `digits` significant digits in plain or scientific notation, whichever is shorter
 /// to read (|x| in [1e-3, 1e4) plain).
 pub fn significant_plain(x: f64, digits: usize) -> String {
@@ -102,4 +156,37 @@ pub fn significant(x: f64, digits: usize) -> String {
         return format!("{x}");
     }
     format!("{:.*e}", digits - 1, x)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn undefined_cells_become_dashes_and_nothing_else_changes() {
+        let md = "NaN in prose stays\n| a | b | c |\n|---|---|---|\n| NaN | 0.5 ± NaN | NaN ± NaN |\n| 1 | NaN% | x |\n";
+        let want = "NaN in prose stays\n| a | b | c |\n|---|---|---|\n| — | 0.5 ± NaN | — |\n| 1 | — | x |\n";
+        assert_eq!(dash_undefined(md), want);
+    }
+
+    #[test]
+    fn nan_is_written_as_an_empty_cell_and_read_back_as_null() {
+        let dir = std::env::temp_dir().join(format!("sph-av-nan-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let mut frame = DataFrame::new_infer_height(vec![
+            Column::new("case".into(), vec!["a", "b"]),
+            Column::new("k".into(), vec![f64::NAN, 2.5]),
+        ])
+        .unwrap();
+        write_frame(&mut frame, &dir, "t").unwrap();
+        let csv = std::fs::read_to_string(dir.join("t.csv")).unwrap();
+        assert_eq!(csv, "case,k\na,\nb,2.5\n");
+        let back = ParquetReader::new(std::fs::File::open(dir.join("t.parquet")).unwrap())
+            .finish()
+            .unwrap();
+        let k = back.column("k").unwrap().f64().unwrap().clone();
+        assert_eq!(k.get(0), None);
+        assert_eq!(k.get(1), Some(2.5));
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 }

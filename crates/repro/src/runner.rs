@@ -339,7 +339,7 @@ impl CaseRecord<'_> {
             seed = (self.seed as i64)
             threads = (self.threads as i64)
             git_commit = (git_commit())
-            scale = (crate::merge::scale_name(self.scale))
+            scale = (self.scale.name())
             total_wall_seconds = (self.total_wall_seconds)
             case_labels = (cases.iter().map(|c| c.label.clone()).collect::<Vec<String>>())
             case_wall_seconds = (cases.iter().map(|c| c.wall_seconds).collect::<Vec<f64>>())

@@ -1,7 +1,9 @@
 //! `analyse`: the paper's diagnostics on snapshots of other codes, checked on velocity
 //! fields with exact answers and on Phantom's dumps (`fixtures/phantom/`).
 
-use repro::analyse::{AnalyseOptions, Input, analyse_file, measure, phantom_input};
+use repro::analyse::{AnalyseOptions, Input, analyse_file, measure};
+use repro::readers::Wanted;
+use repro::readers::phantom::read as phantom_input;
 use sph_core::Vector;
 use sph_core::eos::SoundSpeed;
 use std::path::{Path, PathBuf};
@@ -97,7 +99,7 @@ fn our_h_on_phantom_s_particles_is_phantom_s_h() {
     // tolh = 1e-4 (discform.in), ours to 1e-6. The same particles must give the same h to
     // Phantom's tolerance.
     for name in ["ring_t0", "ring_discform_t1orbit", "ring_standard_t1orbit"] {
-        let input = phantom_input(&fixture(name), false).unwrap();
+        let input = phantom_input(&fixture(name), Wanted::Everything).unwrap();
         let m = measure(&input, (6.0, 14.0), 16, false).unwrap();
         assert!(
             m.h_difference.1 < 1e-4,
@@ -221,7 +223,7 @@ fn phantom_ring_numbers() {
     // Our numbers on Phantom's three full dumps, pinned (4 significant digits).
     let mut snap = String::new();
     for name in ["ring_t0", "ring_discform_t1orbit", "ring_standard_t1orbit"] {
-        let input = phantom_input(&fixture(name), false).unwrap();
+        let input = phantom_input(&fixture(name), Wanted::Everything).unwrap();
         let m = measure(&input, (6.0, 14.0), 16, false).unwrap();
         snap.push_str(&format!(
             "{name}: {} particles, {} inactive, Σ_max {:.4e}\n",

@@ -173,7 +173,7 @@ fn seeds_out_of_range_or_for_a_one_realisation_kind_are_refused() {
     let text = std::fs::read_to_string(root().join("experiments/table2.toml")).unwrap();
     let file = Path::new("experiments/table2.toml");
     let zero = text.replace("seed = 20100415", "seed = 20100415\nseeds = 0");
-    let e = repro::validate::check_text(&zero, file)
+    let e = repro::kinds::check_text(&zero, file)
         .unwrap_err()
         .to_string();
     assert!(
@@ -181,16 +181,16 @@ fn seeds_out_of_range_or_for_a_one_realisation_kind_are_refused() {
         "{e}"
     );
     let five = text.replace("seed = 20100415", "seed = 20100415\nseeds = 5");
-    assert_eq!(repro::validate::check_text(&five, file).unwrap().seeds, 5);
+    assert_eq!(repro::kinds::check_text(&five, file).unwrap().seeds, 5);
     let hash = text.replace("label = \"α=1.0 B\"", "label = \"α=1.0 B#2\"");
-    let e = repro::validate::check_text(&hash, file)
+    let e = repro::kinds::check_text(&hash, file)
         .unwrap_err()
         .to_string();
     assert!(e.contains("case[4].label") && e.contains("no `#`"), "{e}");
 
     let fig2 = std::fs::read_to_string(root().join("experiments/fig2.toml")).unwrap();
     let seeded = fig2.replacen("\nseed = ", "\nseeds = 3\nseed = ", 1);
-    let e = repro::validate::check_text(&seeded, Path::new("experiments/fig2.toml"))
+    let e = repro::kinds::check_text(&seeded, Path::new("experiments/fig2.toml"))
         .unwrap_err()
         .to_string();
     assert!(

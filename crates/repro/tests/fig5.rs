@@ -464,13 +464,13 @@ fn the_planet_motion_enters_the_fingerprint_only_when_integrated() {
 
 /// What would go silent or fail only at the end of a long run is refused before it: a wake
 /// circle outside the disc (no gas on it: its contrast is 0/0), a map that does not reach
-/// the disc, or cells too coarse to resolve it (the Σ maps come out empty). Each error
-/// names the field and its allowed range.
+/// the disc, cells too coarse to resolve it (the Σ maps come out empty), or annuli too
+/// coarse to resolve the gap. Each error names the field and its allowed range.
 #[test]
 fn check_refuses_wakes_outside_the_disc_and_maps_that_miss_it() {
     let file = root().join("experiments/fig5.toml");
     let text = std::fs::read_to_string(&file).unwrap();
-    assert!(repro::validate::check_text(&text, &file).is_ok());
+    assert!(repro::kinds::check_text(&text, &file).is_ok());
     for (from, to, field) in [
         (
             "wake_radii = [8.5,",
@@ -484,6 +484,13 @@ fn check_refuses_wakes_outside_the_disc_and_maps_that_miss_it() {
         ),
         ("map_extent = 16.0", "map_extent = 4.0", "output.map_extent"),
         ("map_cells = 300", "map_cells = 16", "output.map_cells"),
+        // Σ(R) over 3 to 17 au in 20 annuli of 0.7 au, wider than R_H = 0.683 au: the gap's
+        // floor and widths would be one annulus's (21 annuli are allowed, tested below).
+        (
+            "profile_bins = 60",
+            "profile_bins = 20",
+            "output.profile_bins",
+        ),
     ] {
         assert!(text.contains(from), "{from}");
         // 16 cells over [-16, 16]² au are 2 au wide, within a quarter of the disc's 10 au:
@@ -492,7 +499,7 @@ fn check_refuses_wakes_outside_the_disc_and_maps_that_miss_it() {
             .replacen(from, to, 1)
             .replacen("map_cells = 16", "map_cells = 16\nmap_extent = 100.0", 1)
             .replacen("map_extent = 16.0", "", usize::from(to == "map_cells = 16"));
-        let err = repro::validate::check_text(&bad, &file)
+        let err = repro::kinds::check_text(&bad, &file)
             .unwrap_err()
             .to_string();
         assert!(err.contains(field), "{to}: {err}");
@@ -502,4 +509,6 @@ fn check_refuses_wakes_outside_the_disc_and_maps_that_miss_it() {
             "{to}: {err}"
         );
     }
+    let fine_enough = text.replacen("profile_bins = 60", "profile_bins = 21", 1);
+    assert!(repro::kinds::check_text(&fine_enough, &file).is_ok());
 }

@@ -97,7 +97,7 @@ fn ring_cases_run_apart_and_merged_equal_one_run() {
         .err()
         .unwrap();
     assert!(
-        format!("{err:#}").contains("seed Some(20100415), this run's is 7"),
+        format!("{err:#}").contains("seed 20100415, this run's is 7"),
         "{err:#}"
     );
     let paper = RunOptions {
@@ -202,7 +202,7 @@ fn a_kind_without_cases_merges_its_one_part() {
     let file = root().join("experiments/fig1.toml");
     let dir = scratch("whole");
     let part = dir.join("part");
-    repro::switch_map::repro(&file, &root(), &opts(&part, None, &[])).unwrap();
+    repro::switch_values::map::repro(&file, &root(), &opts(&part, None, &[])).unwrap();
     let o = opts(&dir.join("merged"), None, std::slice::from_ref(&part));
     repro::merge::merge_whole(&file, &dir.join("merged"), &o, 20100415, None).unwrap();
     for f in [

@@ -8,7 +8,7 @@
 //! and 2^64 − 1; each value given the wrong type; the text cut at random bytes; the keys of
 //! two lines swapped.
 
-use repro::validate::check_text;
+use repro::kinds::check_text;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 

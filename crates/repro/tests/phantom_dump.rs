@@ -1,7 +1,7 @@
 //! The Phantom dump reader on real dumps written by Phantom (`fixtures/phantom/`, see its
 //! README), and on cut and corrupted copies of them.
 
-use repro::phantom_dump::{DumpKind, PhantomDump};
+use repro::readers::phantom_dump::{DumpKind, PhantomDump};
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 

@@ -3,7 +3,7 @@
 
 use repro::config::RingSetup;
 use repro::ic::gaussian_ring_3d;
-use repro::phantom_dump::PhantomDump;
+use repro::readers::phantom_dump::PhantomDump;
 use sph_core::eos::SoundSpeed;
 use sph_core::gravity::PointMass;
 use sph_core::{Particles, Simulation, SimulationConfig, Vector};

@@ -125,7 +125,7 @@ fn figures_1_and_4_at_ci_scale() {
             progress: false,
             ..Default::default()
         };
-        repro::switch_map::repro(
+        repro::switch_values::map::repro(
             &root().join(format!("experiments/{name}.toml")),
             &root(),
             &opts,

@@ -1,5 +1,5 @@
 //! The paper's diagnostics on one snapshot of any SPH code (`cargo xtask analyse`): a
-//! Phantom dump ([`crate::phantom_dump`]) or one of our Parquet snapshots
+//! Phantom dump ([`crate::readers::phantom_dump`]) or one of our Parquet snapshots
 //! ([`crate::snapshot`]).
 //!
 //! On the snapshot's own particles (positions, velocities, masses; its h as the first guess):
@@ -23,11 +23,10 @@
 mod plots;
 mod report;
 
-use crate::phantom_dump::{DumpKind, PhantomDump};
+use crate::readers::{AnySnapshot, SnapshotParticles, Wanted};
 use diagnostics::alignment::{self, AlignmentParams, Alignments, Membership};
 use diagnostics::profile::{Profile, cylindrical_radius, surface_density};
 use diagnostics::stats::{Summary, summarise};
-use sph_core::eos::SoundSpeed;
 use sph_core::{Particles, Simulation, SimulationConfig, Vector};
 use std::path::{Path, PathBuf};
 use switches::balsara::{BalsaraParams, balsara_factor};
@@ -46,23 +45,8 @@ pub struct AnalyseOptions {
     pub progress: bool,
 }
 
-/// A snapshot's particles in our code units, whichever code wrote them.
-#[derive(Debug, Clone)]
-pub struct Input<const D: usize> {
-    pub path: PathBuf,
-    /// The format and what the file says of itself, for the summary.
-    pub format: String,
-    pub notes: Vec<String>,
-    pub time_years: f64,
-    pub position: Vec<Vector<D>>,
-    pub velocity: Option<Vec<Vector<D>>>,
-    pub mass: Vec<f64>,
-    pub smoothing_length: Vec<f64>,
-    pub hfact: f64,
-    pub sound_speed: SoundSpeed,
-    /// Particles the file holds but that are inactive (Phantom: h ≤ 0, accreted).
-    pub inactive: usize,
-}
+/// A snapshot's particles in our code units ([`crate::readers`]).
+pub type Input<const D: usize> = SnapshotParticles<D>;
 
 /// Everything measured on one snapshot.
 #[derive(Debug, Clone)]
@@ -119,113 +103,17 @@ fn sibling(base: &Path, suffix: &str) -> PathBuf {
     PathBuf::from(s)
 }
 
-/// Which reader a file needs: Parquet files start with `PAR1`, anything else is read as a
-/// Phantom dump (whose reader says if it is not one).
-fn is_parquet(path: &Path) -> anyhow::Result<bool> {
-    use std::io::Read;
-    let mut magic = [0u8; 4];
-    let mut f = std::fs::File::open(path)
-        .map_err(|e| anyhow::anyhow!("{}: cannot open: {e}", path.display()))?;
-    Ok(f.read(&mut magic).unwrap_or(0) == 4 && &magic == b"PAR1")
-}
-
 /// Analyses one file and writes its outputs into `opts.out`.
 pub fn analyse_file(path: &Path, opts: &AnalyseOptions) -> anyhow::Result<Analysed> {
-    if is_parquet(path)? {
-        let snap = crate::snapshot::read(path)?;
-        match snap.dimensions {
-            2 => run(our_input::<2>(path, snap)?, opts),
-            _ => run(our_input::<3>(path, snap)?, opts),
-        }
+    let wanted = if opts.positions_only {
+        Wanted::PositionsOnly
     } else {
-        run(phantom_input(path, opts.positions_only)?, opts)
+        Wanted::Everything
+    };
+    match crate::readers::read(path, wanted)? {
+        AnySnapshot::Two(input) => run(input, opts),
+        AnySnapshot::Three(input) => run(input, opts),
     }
-}
-
-/// A Phantom dump as an [`Input`], with the notes its summary prints (units, the star, sinks).
-pub fn phantom_input(path: &Path, positions_only: bool) -> anyhow::Result<Input<3>> {
-    let dump = PhantomDump::read(path)?;
-    let p = dump.particles(!positions_only).map_err(|e| {
-        if dump.kind == DumpKind::Small {
-            anyhow::anyhow!("{e}; --positions-only measures Σ(R), h and δA± alone")
-        } else {
-            e.into()
-        }
-    })?;
-    let (l, m, t) = p.to_ours;
-    let mut notes = vec![format!(
-        "Phantom's units (udist {:.6e} cm, umass {:.6e} g) are converted to ours (au, M_sun, G = 1) by ×{l:.9} in length, ×{m:.9} in mass and ×{t:.9} in time.",
-        dump.header_real("udist")?,
-        dump.header_real("umass")?
-    )];
-    if p.external_force != 0 {
-        notes.push(format!(
-            "iexternalforce = {}: the star is an external potential, not a particle of the dump.",
-            p.external_force
-        ));
-    }
-    for s in &p.sinks {
-        notes.push(format!(
-            "sink particle of {:.6} M_sun at ({:.4}, {:.4}, {:.4}) au, accretion radius {:.4} au",
-            s.mass, s.position[0], s.position[1], s.position[2], s.accretion_radius
-        ));
-    }
-    let sound_speed = p.sound_speed.unwrap_or_else(|| {
-        notes.push(
-            "The equation of state is not isothermal: B's 10⁻⁴ c/h term is left out (c = 0)."
-                .into(),
-        );
-        SoundSpeed::Uniform { sound_speed: 0.0 }
-    });
-    Ok(Input {
-        path: path.to_path_buf(),
-        format: format!(
-            "Phantom {} dump (`{}`), default real of {} bytes",
-            match dump.kind {
-                DumpKind::Full => "full",
-                DumpKind::Small => "small",
-            },
-            dump.file_identifier,
-            dump.real_bytes
-        ),
-        notes,
-        time_years: p.time_years,
-        position: p.position,
-        velocity: p.velocity,
-        mass: p.mass,
-        smoothing_length: p.smoothing_length,
-        hfact: p.hfact,
-        sound_speed,
-        inactive: p.inactive,
-    })
-}
-
-fn our_input<const D: usize>(
-    path: &Path,
-    snap: crate::snapshot::ParticleSnapshot,
-) -> anyhow::Result<Input<D>> {
-    if snap.hfact <= 0.0 {
-        anyhow::bail!(
-            "{}: the metadata has no positive `hfact` (h / (m/ρ)^(1/D)), which the density solve needs",
-            path.display()
-        );
-    }
-    Ok(Input {
-        path: path.to_path_buf(),
-        format: format!("sph-av {}D Parquet snapshot ({})", D, snap.kernel),
-        notes: vec![
-            "Our snapshots do not record the sound speed: B's 10⁻⁴ c/h term is left out (c = 0)."
-                .into(),
-        ],
-        time_years: snap.time_years,
-        position: snap.positions::<D>(),
-        velocity: Some(snap.velocities::<D>()),
-        mass: snap.mass,
-        smoothing_length: snap.smoothing_length,
-        hfact: snap.hfact,
-        sound_speed: SoundSpeed::Uniform { sound_speed: 0.0 },
-        inactive: 0,
-    })
 }
 
 /// Measures one snapshot (see the module documentation).

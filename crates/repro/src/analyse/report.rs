@@ -41,8 +41,11 @@ pub fn write<const D: usize>(
         .file_name()
         .map(|f| f.to_string_lossy().into_owned())
         .unwrap_or_default();
-    std::fs::write(&md_path, markdown(input, m, &profile_name))
-        .map_err(|e| anyhow::anyhow!("writing {}: {e}", md_path.display()))?;
+    std::fs::write(
+        &md_path,
+        crate::report::dash_undefined(&markdown(input, m, &profile_name)),
+    )
+    .map_err(|e| anyhow::anyhow!("writing {}: {e}", md_path.display()))?;
     Ok(md_path)
 }
 

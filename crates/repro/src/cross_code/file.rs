@@ -2,7 +2,7 @@
 //! numerics, the cases and the annuli, and what `check` refuses.
 
 use crate::config::{ConfigError, Meta, Scale};
-use crate::phantom_dump::{DumpParticles, PhantomDump};
+use crate::readers::phantom_dump::{DumpParticles, PhantomDump};
 use crate::validate::Checker;
 use serde::{Deserialize, Serialize};
 use sph_core::forces::ViscosityTerms;

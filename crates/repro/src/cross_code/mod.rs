@@ -2,7 +2,7 @@
 //! our 3D engine and set beside that code's own evolution of it.
 //!
 //! The particles (positions, velocities, masses, h) come from a Phantom dump
-//! ([`crate::phantom_dump`], converted to our units), the sound speed from its equation of
+//! ([`crate::readers::phantom_dump`], converted to our units), the sound speed from its equation of
 //! state (locally isothermal, c ∝ R^(−q)), hfact from its header (our neighbour number is
 //! V₃ (2 hfact)³), the star from the file as a fixed point mass with its accretion radius.
 //! Each `[[case]]` runs the state with one AV form to the time of the other code's dump it
@@ -21,7 +21,7 @@
 //! [`tables`] the frames and the markdown, `figure` Σ(R); this module runs a file and writes
 //! the folder.
 
-use crate::phantom_dump::PhantomDump;
+use crate::readers::phantom_dump::PhantomDump;
 use crate::runner::{self, Progress, RunOptions};
 use anyhow::Context;
 use std::path::Path;
@@ -113,6 +113,7 @@ pub fn repro(
         md.push('\n');
         md.push_str(&terms_markdown(&terms));
     }
+    let md = crate::report::dash_undefined(&md);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     crate::plots::register_font();
     crate::plots::png_and_svg(

@@ -2,7 +2,7 @@
 //! are taken with.
 
 use super::{CrossCase, CrossCodeExperiment, ProfileBins};
-use crate::phantom_dump::{DumpParticles, PhantomDump};
+use crate::readers::phantom_dump::{DumpParticles, PhantomDump};
 use crate::runner;
 use anyhow::Context;
 use diagnostics::alignment::{self, AlignmentParams, Membership};

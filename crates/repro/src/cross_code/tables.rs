@@ -110,7 +110,7 @@ pub(crate) fn markdown(
         exp.initial.phantom_dump.display(),
         start.particles,
         sig(start.time),
-        crate::merge::scale_name(scale),
+        scale.name(),
         if exp.end_fraction < 1.0 {
             format!(
                 "; ours end at {} of the compared dumps' time",

@@ -7,7 +7,7 @@
 //! case (the case with α = β = 0 and a step dump).
 
 use super::{CrossCase, CrossCodeExperiment, sph_accelerations, their_sph_accelerations};
-use crate::phantom_dump::{DumpParticles, PhantomDump};
+use crate::readers::phantom_dump::{DumpParticles, PhantomDump};
 use sph_core::Vector;
 use std::path::Path;
 

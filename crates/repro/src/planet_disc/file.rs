@@ -190,6 +190,21 @@ impl PlanetExperiment {
                 o.map_extent
             ),
         )?;
+        // The gap is a few Hill radii wide (its troughs are sought within 5 R_H of the orbit,
+        // the co-orbital gas within 2 R_H counted as gap): an annulus wider than R_H puts
+        // the whole gap in one or two annuli, and its floor, troughs and widths mean nothing.
+        let (_, hill) = self.planet_mass_and_hill_radius();
+        let (r_min, r_max) = self.profile_range();
+        let profile_span = r_max - r_min;
+        let fewest = (profile_span / hill).ceil();
+        c.real(
+            "output.profile_bins",
+            o.profile_bins as f64,
+            o.profile_bins as f64 >= fewest,
+            &format!(
+                "at least {fewest} (annuli no wider than the planet's Hill radius, {hill:.3} au, over Σ(R)'s {profile_span} au)"
+            ),
+        )?;
         c.each(
             "output.wake_radii",
             &o.wake_radii,
@@ -226,6 +241,14 @@ impl PlanetExperiment {
                 .unwrap_or(e.physics.duration_years);
         }
         e
+    }
+
+    /// Σ(R)'s radii (au): the disc's, each edge widened by a fifth of its width (the radii
+    /// the gas spreads to), the inner one no lower than 0.
+    pub fn profile_range(&self) -> (f64, f64) {
+        let d = &self.disc;
+        let pad = 0.2 * (d.outer_radius - d.inner_radius);
+        ((d.inner_radius - pad).max(0.0), d.outer_radius + pad)
     }
 
     /// The Σ map's grid, `output.map_cells` squared over [−e, e]² au with e =

@@ -64,7 +64,13 @@ pub fn repro(
         })
         .collect();
     if selected.is_empty() {
-        anyhow::bail!("{}: no case labelled {:?}", file.display(), opts.cases);
+        let asked = opts.cases.as_deref().unwrap_or_default().join("`, `");
+        let known: Vec<&str> = exp.cases.iter().map(|c| c.label.as_str()).collect();
+        anyhow::bail!(
+            "{}: no case labelled `{asked}`: the file's cases are `{}`",
+            file.display(),
+            known.join("`, `")
+        );
     }
     let seed = opts.seed.unwrap_or(exp.experiment.seed);
     let out = opts.output_dir(root, &exp.experiment.name);
@@ -205,6 +211,7 @@ pub fn repro(
         &|area| profiles_on(area, initial, &ends, a, caption),
     )?;
     let md = markdown(&exp, &results, opts.scale);
+    let md = crate::report::dash_undefined(&md);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     let identity: Vec<(&str, &str, usize, u64)> = results
         .iter()
@@ -291,7 +298,7 @@ pub fn repro(
     crate::report::write_frame(&mut frame, &out, &exp.experiment.name)?;
     let record = toml::toml! {
         experiment = (exp.experiment.name.clone())
-        scale = (crate::merge::scale_name(opts.scale))
+        scale = (opts.scale.name())
         seed = (seed as i64)
         seeds = (n as i64)
         threads = (threads as i64)

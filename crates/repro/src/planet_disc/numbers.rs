@@ -141,17 +141,10 @@ fn sigma_without(
 }
 
 /// Σ(R) of the disc's particles at `x` with masses `m`, in `[output] profile_bins` annuli
-/// from the inner edge to the outer, each widened by a fifth of the disc's width (the radii
-/// the gas spreads to).
+/// over [`PlanetExperiment::profile_range`].
 pub fn disc_profile(exp: &PlanetExperiment, x: &[Vector<2>], m: &[f64]) -> Profile {
-    let pad = 0.2 * (exp.disc.outer_radius - exp.disc.inner_radius);
-    diagnostics::profile::surface_density(
-        x,
-        m,
-        (exp.disc.inner_radius - pad).max(0.0),
-        exp.disc.outer_radius + pad,
-        exp.output.profile_bins,
-    )
+    let (r_min, r_max) = exp.profile_range();
+    diagnostics::profile::surface_density(x, m, r_min, r_max, exp.output.profile_bins)
 }
 
 /// Gap, wakes and AV multiplier of a case. The gap is measured on Σ(R) without the gas

@@ -158,11 +158,9 @@ fn read_map(path: &Path, parameters: &str, engine: &str, grid: &Grid) -> anyhow:
         || meta("engine").map(String::as_str) != Some(engine)
     {
         anyhow::bail!(
-            "{}: a Σ map of another run than its record's (parameters {:?}, engine {:?}); \
-             delete it and its record to run the case again",
-            path.display(),
-            meta("parameters"),
-            meta("engine")
+            "{}: a Σ map of another run than its record's (other parameters or engine \
+             arithmetic); delete it and its record to run the case again",
+            path.display()
         );
     }
     let value: Vec<f64> = frame

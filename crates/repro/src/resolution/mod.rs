@@ -173,8 +173,9 @@ impl Member {
         })
     }
 
-    /// `column` of `case`'s rows: (realisation, value), in order of realisation; none if the
-    /// table has no such column (a member tabulated before the quantity was measured).
+    /// `column` of `case`'s rows: (realisation, value), in order of realisation, NaN for a
+    /// null (an undefined value); none if the table has no such column (a member tabulated
+    /// before the quantity was measured).
     fn values(&self, case: &str, column: &str) -> anyhow::Result<Vec<(usize, f64)>> {
         let Ok(c) = self.frame.column(column) else {
             return Ok(Vec::new());
@@ -187,7 +188,7 @@ impl Member {
             .zip(&self.realisations)
             .enumerate()
             .filter(|(_, (l, _))| l.as_str() == case)
-            .filter_map(|(row, (_, &k))| c.get(row).map(|v| (k, v)))
+            .map(|(row, (_, &k))| (k, c.get(row).unwrap_or(f64::NAN)))
             .collect();
         out.sort_by_key(|&(k, _)| k);
         Ok(out)
@@ -220,7 +221,7 @@ fn read_member(dir: &Path, name: &str, scale: crate::Scale) -> anyhow::Result<Me
         std::fs::read_to_string(dir.join("run.toml")).with_context(|| missing("no run.toml"))?;
     let record: toml::Table =
         toml::from_str(&record).with_context(|| missing("unreadable run.toml"))?;
-    let want = crate::merge::scale_name(scale);
+    let want = scale.name();
     match record.get("scale").and_then(|v| v.as_str()) {
         Some(s) if s == want => {}
         Some(other) => anyhow::bail!(
@@ -392,6 +393,7 @@ pub fn repro(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result<Stri
     md.push_str(
         "\n![Σ/Σ₀ of each switch at each N](gap_profiles.png)\n\n![Each quantity against N](against_n.png)\n\nProfiles: Σ/Σ₀ at the end without the gas within 2 R_H of the planet, the first realisation of each case (from the members' `records/`; a record written before that profile was kept gives the whole Σ/Σ₀, the planet's gas a spike at R_p). Against N: the mean over a member's realisations with its standard error as the bar.\n"
     );
+    let md = crate::report::dash_undefined(&md);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     let mut frame = rows.frame()?;
     crate::report::write_frame(&mut frame, &out, &exp.experiment.name)?;

@@ -89,6 +89,7 @@ pub fn repro(
         "alpha_slopes",
     )?;
     let md = markdown(&exp, &runs, opts.scale);
+    let md = crate::report::dash_undefined(&md);
     std::fs::write(out.join(format!("{name}.md")), &md)?;
     crate::plots::register_font();
     let size = (560 * exp.run.resolutions.len().max(1) as u32, 480);

@@ -159,7 +159,7 @@ pub fn markdown(exp: &CalibrationExperiment, runs: &[CalibrationRun], scale: Sca
          |---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
         exp.experiment.name,
         exp.experiment.description,
-        crate::merge::scale_name(scale),
+        scale.name(),
         r.radius,
         r.width,
         r.truncation,

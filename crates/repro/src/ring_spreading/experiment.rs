@@ -172,7 +172,7 @@ impl RingExperiment {
         }
         c.name(&self.experiment.name)?;
         self.experiment
-            .check_seeds(c, crate::validate::ENSEMBLE_KINDS.contains(&kind))?;
+            .check_seeds(c, crate::config::ENSEMBLE_KINDS.contains(&kind))?;
         if kind != "ring_spreading" && self.alignments.is_none() {
             return Err(c.invalid(
                 "alignments",

@@ -110,7 +110,7 @@ fn write_stopped(
     record.write(out)?;
     let written = if exp.alignments.is_some() {
         write_frame(
-            &mut crate::alignments::alignment_time_series(&rows)?,
+            &mut super::table::alignment_time_series(&rows)?,
             out,
             "alignment_timeseries",
         )?;
@@ -146,6 +146,7 @@ pub fn repro_ring(file: &Path, root: &Path, opts: &RunOptions) -> anyhow::Result
         exp.ring.particles,
         exp.physics.duration_years,
     );
+    let md = crate::report::dash_undefined(&md);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     super::plots::sigma_max(&results, &out.join("sigma_max"))?;
     super::plots::profiles(&results, &out.join("profiles"))?;

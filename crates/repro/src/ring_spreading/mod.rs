@@ -15,4 +15,6 @@ pub mod table;
 pub use experiment::*;
 pub use file::{RingOutcome, RingRun, repro_ring, run_record, run_ring_file};
 pub use run::*;
-pub use table::{ring_frame, ring_identity_columns, ring_time_series, table2_markdown};
+pub use table::{
+    alignment_time_series, ring_frame, ring_identity_columns, ring_time_series, table2_markdown,
+};

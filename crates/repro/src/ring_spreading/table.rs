@@ -1,5 +1,6 @@
 //! Table 2's outputs: the frame of a ring run (one row per case and realisation), the
-//! time series in long form, and the markdown table with the paper's δΣ beside ours.
+//! time series in long form (with the alignments δA± where the file measures them), and the
+//! markdown table with the paper's δΣ beside ours.
 
 use super::RingCaseResult;
 use crate::ensemble::Realised;
@@ -124,7 +125,7 @@ pub fn table2_markdown(
         "# Table 2: ring spreading, δΣ(%) ({} particles, {} yr, scale `{}`, {} realisation{})\n\n",
         particles,
         years,
-        crate::merge::scale_name(scale),
+        scale.name(),
         n,
         if n == 1 { "" } else { "s" }
     ));
@@ -190,4 +191,50 @@ pub fn table2_markdown(
         |v| significant_plain(v, 2),
     ));
     s
+}
+
+/// δA± of every case at every measurement, both readings, in long form, with the engine's h
+/// and with h from the exact neighbour count (NaN where a run read back lacks the latter).
+pub fn alignment_time_series(results: &[RingCaseResult]) -> PolarsResult<DataFrame> {
+    let mut cols: [Vec<f64>; 9] = Default::default();
+    let (mut case, mut file_case, mut realisation) = (Vec::new(), Vec::new(), Vec::new());
+    for r in results {
+        for (k, (t, a)) in r
+            .alignment_times_years
+            .iter()
+            .zip(&r.alignments)
+            .enumerate()
+        {
+            case.push(r.label.clone());
+            file_case.push(r.case_label().to_owned());
+            realisation.push(r.realisation as u64 + 1);
+            cols[0].push(*t);
+            cols[1].push(a[0].prograde_percent);
+            cols[2].push(a[0].retrograde_percent);
+            cols[3].push(a[1].prograde_percent);
+            cols[4].push(a[1].retrograde_percent);
+            let exact = r.alignments_exact_count_h.get(k);
+            let nan =
+                |f: fn(&[diagnostics::alignment::Alignments; 2]) -> f64| exact.map_or(f64::NAN, f);
+            cols[5].push(nan(|e| e[0].prograde_percent));
+            cols[6].push(nan(|e| e[0].retrograde_percent));
+            cols[7].push(nan(|e| e[1].prograde_percent));
+            cols[8].push(nan(|e| e[1].retrograde_percent));
+        }
+    }
+    let [t, p, m, p1, m1, xp, xm, xp1, xm1] = cols;
+    DataFrame::new_infer_height(vec![
+        Column::new("case".into(), case),
+        Column::new("file_case".into(), file_case),
+        Column::new("realisation".into(), realisation),
+        Column::new("t_yr".into(), t),
+        Column::new("prograde_pct".into(), p),
+        Column::new("retrograde_pct".into(), m),
+        Column::new("prograde_pct_neighbours_only".into(), p1),
+        Column::new("retrograde_pct_neighbours_only".into(), m1),
+        Column::new("prograde_pct_exact_count_h".into(), xp),
+        Column::new("retrograde_pct_exact_count_h".into(), xm),
+        Column::new("prograde_pct_neighbours_only_exact_count_h".into(), xp1),
+        Column::new("retrograde_pct_neighbours_only_exact_count_h".into(), xm1),
+    ])
 }

@@ -7,11 +7,9 @@
 //!
 //! The experiment file has the sections of a `switch_values` file plus `[figure]`.
 
+use super::{SwitchValuesExperiment, add_convergence, measure, settle, zone_members};
 use crate::config::Meta;
 use crate::ic::gaussian_ring;
-use crate::switch_values::{
-    SwitchValuesExperiment, add_convergence, measure, settle, zone_members,
-};
 use crate::validate::Checker;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -239,16 +237,14 @@ pub fn repro(file: &Path, root: &Path, opts: &crate::runner::RunOptions) -> anyh
             (settle(&v, &random, &bar)?.0, v.zone.settled_centre)
         };
         let mut lines = String::new();
-        crate::switch_values::ring_snapshot(&v, &snap)?.write(&out.join("snapshots").join(
-            format!(
-                "{}.parquet",
-                if fig.which == "fig1" {
-                    "random"
-                } else {
-                    "settled"
-                }
-            ),
-        ))?;
+        super::ring_snapshot(&v, &snap)?.write(&out.join("snapshots").join(format!(
+            "{}.parquet",
+            if fig.which == "fig1" {
+                "random"
+            } else {
+                "settled"
+            }
+        )))?;
         let (c, members) = zone_members(&snap.0, centre_point, v.zone.members);
         let readings = [
             (
@@ -322,7 +318,7 @@ pub fn repro(file: &Path, root: &Path, opts: &crate::runner::RunOptions) -> anyh
         experiment = (exp.meta().name.clone())
         seed = (seed as i64)
         git_commit = (crate::runner::git_commit())
-        scale = (crate::merge::scale_name(opts.scale))
+        scale = (opts.scale.name())
         total_wall_seconds = (start.elapsed().as_secs_f64())
         experiment_file = text
     };

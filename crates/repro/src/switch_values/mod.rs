@@ -4,9 +4,11 @@
 //!
 //! By idea: [`file`](mod@file) the experiment file, [`measure`](mod@measure) the switch values of one
 //! snapshot, [`run`](mod@run) the settling and the sweeps, [`tables`] the frames and the markdown; this
-//! module runs a file and writes the folder.
+//! module runs a file and writes the folder. [`map`] is the kind `switch_map` (Figs. 1 and 4):
+//! the same measures on a map of the ring.
 
 pub mod file;
+pub mod map;
 pub mod measure;
 pub mod run;
 pub mod tables;
@@ -44,13 +46,14 @@ pub fn repro(
         snap.write(&out.join("snapshots").join(format!("{name}.parquet")))?;
     }
     let md = markdown(&exp, &res, opts.scale);
+    let md = crate::report::dash_undefined(&md);
     std::fs::write(out.join(format!("{}.md", exp.experiment.name)), &md)?;
     let record = toml::toml! {
         experiment = (exp.experiment.name.clone())
         seed = (seed as i64)
         threads = (threads as i64)
         git_commit = (crate::runner::git_commit())
-        scale = (crate::merge::scale_name(opts.scale))
+        scale = (opts.scale.name())
         total_wall_seconds = total
         settle_wall_seconds = (res.settle_wall_seconds)
         settle_accreted_particles = (res.settle_accreted as i64)

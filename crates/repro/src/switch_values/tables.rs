@@ -164,6 +164,6 @@ pub fn markdown(
             r.cd_conv
         ));
     }
-    s.push_str("\nNaN: no particle in that region (no zone). Sweeps: `particles` and `neighbours` on the random disc without a zone; `amplitude` (fraction of the orbital speed) and `epsilon` (NK's ε) with a zone.\n");
+    s.push_str("\n—: no particle in that region (no zone). Sweeps: `particles` and `neighbours` on the random disc without a zone; `amplitude` (fraction of the orbital speed) and `epsilon` (NK's ε) with a zone.\n");
     s
 }
