@@ -237,26 +237,45 @@ pub fn aspect_ratio_at_orbit(exp: &PlanetExperiment) -> f64 {
     c / (exp.disc.star_mass / a).sqrt()
 }
 
+impl PlanetNumbers {
+    /// A trough's minimum, radius and particles, NaN where there is none.
+    pub fn trough(
+        &self,
+        side: impl Fn(&diagnostics::gap::Gap) -> Option<diagnostics::gap::Trough>,
+    ) -> (f64, f64, f64) {
+        self.gap
+            .as_ref()
+            .and_then(side)
+            .map_or((f64::NAN, f64::NAN, f64::NAN), |t| {
+                (t.minimum, t.radius, t.particles as f64)
+            })
+    }
+
+    /// The gap floor ([`diagnostics::gap::Gap::depth`]), NaN where there is none.
+    pub fn gap_floor(&self) -> f64 {
+        self.gap.and_then(|g| g.depth()).unwrap_or(f64::NAN)
+    }
+
+    /// The gap's width at half depth, NaN where there is none.
+    pub fn width_half_depth(&self) -> f64 {
+        self.gap.map_or(f64::NAN, |g| g.width_half_depth)
+    }
+}
+
 /// A trough's minimum, radius and particles, NaN where the record has none.
 pub(super) fn trough_of(
     r: &PlanetCaseResult,
     side: impl Fn(&diagnostics::gap::Gap) -> Option<diagnostics::gap::Trough>,
 ) -> (f64, f64, f64) {
-    r.numbers
-        .gap
-        .as_ref()
-        .and_then(side)
-        .map_or((f64::NAN, f64::NAN, f64::NAN), |t| {
-            (t.minimum, t.radius, t.particles as f64)
-        })
+    r.numbers.trough(side)
 }
 
 /// The gap floor ([`diagnostics::gap::Gap::depth`]), NaN where the record has none.
 pub fn gap_floor(r: &PlanetCaseResult) -> f64 {
-    r.numbers.gap.and_then(|g| g.depth()).unwrap_or(f64::NAN)
+    r.numbers.gap_floor()
 }
 
 /// The gap's width at half depth, NaN where the record has none.
 pub fn width_half_depth(r: &PlanetCaseResult) -> f64 {
-    r.numbers.gap.map_or(f64::NAN, |g| g.width_half_depth)
+    r.numbers.width_half_depth()
 }

@@ -213,12 +213,11 @@ pub fn progress(
 
 /// The gap floor, troughs and width of a measurement (NaN where it has none).
 fn gap_numbers(n: &PlanetNumbers) -> [f64; 4] {
-    let g = n.gap.as_ref();
     [
-        g.and_then(|g| g.depth()).unwrap_or(f64::NAN),
-        g.and_then(|g| g.inner).map_or(f64::NAN, |t| t.minimum),
-        g.and_then(|g| g.outer).map_or(f64::NAN, |t| t.minimum),
-        g.map_or(f64::NAN, |g| g.width_half_depth),
+        n.gap_floor(),
+        n.trough(|g| g.inner).0,
+        n.trough(|g| g.outer).0,
+        n.width_half_depth(),
     ]
 }
 
